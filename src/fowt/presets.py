@@ -76,9 +76,9 @@ class Physics:
         _check_finite("initial_blade_pitch_rad", self.initial_blade_pitch_rad)
         if self.fixed_blade_pitch_rad is not None:
             _check_finite("fixed_blade_pitch_rad", self.fixed_blade_pitch_rad)
-        if not isinstance(self.wave_components, int) or not 2 <= self.wave_components <= 20000:
+        if not isinstance(self.wave_components, int) or not 2 <= self.wave_components <= 1024:
             raise FowtInputError(
-                f"wave_components: {self.wave_components!r} is not allowed; use an integer from 2 to 20000"
+                f"wave_components: {self.wave_components!r} is not allowed; use an integer from 2 to 1024"
             )
         if self.wave_spectrum not in ("pierson-moskowitz", "jonswap"):
             raise FowtInputError(

@@ -1,0 +1,110 @@
+"""Simulate trajectories: stochastic trials from seeds, or given wind series and sea states."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import xarray as xr
+
+from . import integrate as integ
+from . import seeds as sd
+from . import waves as wv
+from .errors import FowtInputError
+from .outputs import to_dataset
+from .presets import Physics
+from .rotor import RotorTable
+from .scenario import Environment, RunSettings
+from .wind import synthesize_hub_wind
+
+
+def output_times_s(run: RunSettings) -> np.ndarray:
+    """Output time axis (s since the end of the spin-up)."""
+    return np.arange(run.n_outputs) * run.output_dt_s
+
+
+def trial_wind_mps(wind_seed: int, environment: Environment, run: RunSettings) -> np.ndarray:
+    """A trial's hub wind, one sample per integration step (n_steps + 1), from its wind stream."""
+    return synthesize_hub_wind(
+        environment.mean_wind_mps,
+        run.n_steps + 1,
+        run.dt_s,
+        sd.stream_rng(wind_seed),
+        model=environment.wind_model,
+        turbulence_class=environment.turbulence_class,
+        hub_height_m=environment.hub_height_m,
+    )
+
+
+def trial_wave_field(wave_seed: int, physics: Physics, environment: Environment, wave_phases: str) -> wv.WaveField:
+    """A trial's sea: phases from its wave stream, or the authors' legacy draw of the seed's low 32 bits."""
+    if wave_phases == "seedsequence":
+        phases = wv.stream_phases_rad(sd.stream_rng(wave_seed), physics.wave_components)
+    elif wave_phases == "numpy-legacy":
+        phases = wv.legacy_phases_rad(int(wave_seed) % 2**32, physics.wave_components)
+    else:
+        raise FowtInputError(
+            f"wave_phases: {wave_phases!r} is not allowed; use one of {', '.join(wv.PHASE_METHODS)}"
+        )
+    return wv.make_wave_field(physics, environment.wave_wind_mps, phases)
+
+
+def simulate_series(
+    wind_mps: np.ndarray,
+    waves: Sequence[wv.WaveField | None],
+    *,
+    physics: Physics,
+    run: RunSettings,
+    rotor_table: RotorTable,
+    trials: Sequence[int] | None = None,
+    threads: int | None = None,
+    progress: bool = False,
+) -> xr.Dataset:
+    """Trajectories for given inputs: ``wind_mps`` (n_traj, run.n_steps + 1) held per step, ``waves[i]`` None = still water."""
+    wind = np.atleast_2d(np.asarray(wind_mps, dtype=np.float64))
+    if wind.shape[1] < run.n_steps + 1:
+        raise FowtInputError(
+            f"wind series: {wind.shape[1]} samples cover {(wind.shape[1] - 1) * run.dt_s:g} s; "
+            f"the run needs {run.n_steps + 1} samples ({run.duration_s:g} s at dt {run.dt_s:g} s)"
+        )
+    if not np.all(np.isfinite(wind[:, : run.n_steps + 1])):
+        raise FowtInputError("wind series: contains non-finite values; every sample must be a finite speed in m/s")
+    raw = integ.integrate(physics, rotor_table, run, wind[:, : run.n_steps + 1], waves, threads, progress)
+    trial_ids = np.arange(wind.shape[0]) if trials is None else np.asarray(trials)
+    ds = to_dataset(raw, output_times_s(run), physics, trial_ids)
+    ds.attrs["rotor_table"] = rotor_table.source
+    return ds
+
+
+def simulate_trials(
+    trials: Sequence[int],
+    root_seed: int,
+    *,
+    physics: Physics,
+    environment: Environment,
+    run: RunSettings,
+    rotor_table: RotorTable,
+    wave_phases: str = "seedsequence",
+    threads: int | None = None,
+    progress: bool = True,
+) -> xr.Dataset:
+    """Stochastic trials: trial i's wind and waves come from (root_seed, i) alone (:mod:`fowt.seeds`)."""
+    table = sd.seed_table(root_seed, trials)
+    wind = np.stack([trial_wind_mps(s, environment, run) for s in table["wind_seed"]]) if len(trials) else np.empty(
+        (0, run.n_steps + 1)
+    )
+    waves = [trial_wave_field(s, physics, environment, wave_phases) for s in table["wave_seed"]]
+    ds = simulate_series(
+        wind, waves, physics=physics, run=run, rotor_table=rotor_table, trials=table["trial"],
+        threads=threads, progress=progress,
+    )
+    ds["wind_seed"] = ("trial", table["wind_seed"], {"long_name": "seed of the trial's wind stream"})
+    ds["wave_seed"] = ("trial", table["wave_seed"], {"long_name": "seed of the trial's wave stream"})
+    ds.attrs.update(
+        seed_root=int(root_seed),
+        wave_phases=wave_phases,
+        mean_wind_mps=environment.mean_wind_mps,
+        wind_model=environment.wind_model,
+        turbulence_class=environment.turbulence_class,
+    )
+    return ds
