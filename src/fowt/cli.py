@@ -1,0 +1,258 @@
+"""The ``fowt`` command line: ``fowt simulate`` and the pipeline's stage commands."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import sys
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from . import stages
+from .errors import FowtInputError
+from .presets import PRESETS, QUIRK_SWITCHES, Physics, preset
+from .rotor import RotorTable, default_rotor_table, load_rotor_table
+from .scenario import TURBULENCE_CLASSES, WIND_MODELS, Environment, RunSettings
+from .seeds import check_root_seed, stream_rng
+from .waves import PHASE_METHODS, legacy_phases_rad, make_wave_field, stream_phases_rad
+from .wind import hold_on_steps, read_wind_series
+
+OUTPUT_SUFFIXES = (".nc", ".zarr")
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """Argument errors as one line: ``fowt simulate: error: … (see --help)``."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _simulate_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "simulate",
+        help="simulate trajectories to a .nc or .zarr file",
+        description=(
+            "Simulate the reduced Betti model of the NREL 5MW TLP. By default N trials draw their wind "
+            "and waves from one root seed (trial i depends only on the seed and i). Defaults are the "
+            "paper's: 2000 s at dt 0.05 s, the first 500 s discarded, output every 0.5 s."
+        ),
+    )
+    physics = p.add_argument_group("physics")
+    physics.add_argument("--physics", choices=sorted(PRESETS), default="paper",
+                         help="model preset: 'paper' (the authors' model, every quirk) or 'corrected' (default: paper)")
+    physics.add_argument("--set", action="append", default=[], metavar="SWITCH=BOOL",
+                         help=f"turn one quirk switch on or off, e.g. --set nearest_lookup=false; switches: "
+                              f"{', '.join(QUIRK_SWITCHES)} (repeatable)")
+    physics.add_argument("--rotor-table", type=Path, metavar="PATH",
+                         help="C_p/C_t table: ROSCO Cp_Ct_Cq.*.txt or the netCDF layout (default: the bundled ROSCO NREL-5MW table)")
+    physics.add_argument("--fixed-blade-pitch", type=float, metavar="DEG",
+                         help="hold the blade pitch at DEG degrees (controller off)")
+    physics.add_argument("--generator-torque", type=float, metavar="NM",
+                         help="constant generator torque in N·m on the high-speed shaft (default: 43093.55)")
+    trials = p.add_argument_group("trials and seeds")
+    trials.add_argument("--trials", type=int, default=1, metavar="N", help="number of trials (default: 1)")
+    trials.add_argument("--seed", type=int, default=0, metavar="ROOT", help="root seed of all trials (default: 0)")
+    trials.add_argument("--threads", type=int, metavar="N", help="threads (default: all cores)")
+    wind = p.add_argument_group("wind")
+    wind.add_argument("--mean-wind", type=float, default=20.0, metavar="MPS",
+                      help="mean hub-height wind speed in m/s for synthetic turbulence (default: 20)")
+    wind.add_argument("--wind-model", choices=WIND_MODELS, default="IECVKM",
+                      help="IEC turbulence model: von Kármán (IECVKM) or Kaimal (IECKAI) (default: IECVKM)")
+    wind.add_argument("--turbulence-class", choices=TURBULENCE_CLASSES, default="B",
+                      help="IEC 61400-1 turbulence class (default: B)")
+    source = wind.add_mutually_exclusive_group()
+    source.add_argument("--wind-file", type=Path, metavar="PATH",
+                        help="external hub-height wind for one trial: TurbSim .hh, .npy or .csv (m/s)")
+    source.add_argument("--constant-wind", type=float, metavar="MPS", help="constant wind speed in m/s")
+    wind.add_argument("--wind-dt", type=float, metavar="S",
+                      help="time step in s of --wind-file (needed for .npy and one-column .csv)")
+    waves = p.add_argument_group("waves")
+    sea = waves.add_mutually_exclusive_group()
+    sea.add_argument("--wave-seed", type=int, metavar="N",
+                     help="one wave seed for every trial (default: each trial's own wave stream)")
+    sea.add_argument("--still-water", action="store_true", help="no waves")
+    waves.add_argument("--wave-phases", choices=PHASE_METHODS, default="seedsequence",
+                       help="phase draw: 'seedsequence' (fowt's streams) or 'numpy-legacy' (np.random.seed(s); "
+                            "2π·rand(N), to reproduce the paper's published seeds) (default: seedsequence)")
+    waves.add_argument("--wave-reference-wind", type=float, metavar="MPS",
+                       help="U_19.5 of the wave spectrum in m/s (default: the mean wind)")
+    grid = p.add_argument_group("time grid")
+    grid.add_argument("--duration", type=float, default=2000.0, metavar="S", help="simulated time in s (default: 2000)")
+    grid.add_argument("--spin-up", type=float, default=500.0, metavar="S",
+                      help="initial time discarded in s (default: 500)")
+    grid.add_argument("--dt", type=float, default=0.05, metavar="S", help="RK4 step in s (default: 0.05)")
+    grid.add_argument("--output-dt", type=float, default=0.5, metavar="S", help="output interval in s (default: 0.5)")
+    p.add_argument("--out", type=Path, required=True, metavar="PATH", help="output file: .nc (netCDF) or .zarr")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_simulate)
+
+
+def _parse_bool(name: str, text: str) -> bool:
+    lowered = text.strip().lower()
+    if lowered in ("true", "1", "yes", "on"):
+        return True
+    if lowered in ("false", "0", "no", "off"):
+        return False
+    raise FowtInputError(f"--set {name}: {text!r} is not allowed; use true or false")
+
+
+def physics_from_args(args: argparse.Namespace) -> Physics:
+    """The preset with the command line's switches and settings applied."""
+    changes: dict[str, object] = {}
+    for item in args.set:
+        name, sep, value = item.partition("=")
+        if not sep or name not in QUIRK_SWITCHES:
+            raise FowtInputError(
+                f"--set: {item!r} is not allowed; use SWITCH=true|false with SWITCH one of {', '.join(QUIRK_SWITCHES)}"
+            )
+        changes[name] = _parse_bool(name, value)
+    if args.fixed_blade_pitch is not None:
+        if not 0.0 <= args.fixed_blade_pitch <= 90.0:
+            raise FowtInputError(f"--fixed-blade-pitch: {args.fixed_blade_pitch!r} is not allowed; use 0 to 90 degrees")
+        changes["fixed_blade_pitch_rad"] = float(np.radians(args.fixed_blade_pitch))
+    if args.generator_torque is not None:
+        if not np.isfinite(args.generator_torque) or args.generator_torque < 0:
+            raise FowtInputError(f"--generator-torque: {args.generator_torque!r} is not allowed; use a finite N·m >= 0")
+        changes["generator_torque_nm"] = args.generator_torque
+    return preset(args.physics, **changes)
+
+
+def _rotor_table(path: Path | None) -> RotorTable:
+    return default_rotor_table() if path is None else load_rotor_table(path)
+
+
+def _wind_inputs(args: argparse.Namespace, environment: Environment, run: RunSettings) -> np.ndarray | None:
+    """(n_trials, n_steps + 1) wind for --wind-file / --constant-wind, or None for synthetic trials."""
+    if args.wind_file is not None:
+        if args.trials != 1:
+            raise FowtInputError(f"--trials: {args.trials} is not allowed with --wind-file; an external series is one trial")
+        speed, series_dt = read_wind_series(args.wind_file, args.wind_dt)
+        held = hold_on_steps(speed, series_dt, run.dt_s, run.n_steps + 1, str(args.wind_file))
+        return held[None, :]
+    if args.wind_dt is not None:
+        raise FowtInputError("--wind-dt: only allowed with --wind-file")
+    if args.constant_wind is not None:
+        if not np.isfinite(args.constant_wind) or args.constant_wind < 0:
+            raise FowtInputError(f"--constant-wind: {args.constant_wind!r} is not allowed; use a finite speed >= 0 m/s")
+        return np.full((args.trials, run.n_steps + 1), float(args.constant_wind))
+    return None
+
+
+def _sea(args: argparse.Namespace, physics: Physics, environment: Environment):
+    """The sea shared by all trials (still water or --wave-seed), or None for per-trial streams."""
+    if args.still_water:
+        return [None] * args.trials
+    if args.wave_seed is None:
+        return None
+    if args.wave_phases == "numpy-legacy":
+        phases = legacy_phases_rad(args.wave_seed, physics.wave_components)
+    else:
+        phases = stream_phases_rad(stream_rng(check_root_seed(args.wave_seed)), physics.wave_components)
+    return [make_wave_field(physics, environment.wave_wind_mps, phases)] * args.trials
+
+
+def _check_output(path: Path) -> None:
+    if path.suffix not in OUTPUT_SUFFIXES:
+        raise FowtInputError(f"--out: {str(path)!r} is not allowed; the name must end in .nc or .zarr")
+    if not path.parent.exists():
+        raise FowtInputError(f"--out: folder {str(path.parent)!r} does not exist")
+
+
+def write_dataset(ds, path: Path) -> None:
+    """Write ``ds`` to .nc or .zarr atomically: a temporary sibling, then a rename."""
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        if path.suffix == ".zarr":
+            with warnings.catch_warnings():
+                # consolidated metadata is what lets the store open over plain HTTP
+                warnings.filterwarnings("ignore", message="Consolidated metadata", category=UserWarning)
+                ds.to_zarr(tmp, mode="w", consolidated=True, zarr_format=3)
+        else:
+            ds.to_netcdf(tmp, engine="netcdf4")
+        if path.is_dir():
+            shutil.rmtree(path)
+        os.replace(tmp, path)
+    finally:
+        if tmp.is_dir():
+            shutil.rmtree(tmp)
+        elif tmp.exists():
+            tmp.unlink()
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from .simulate import simulate_series, simulate_trials
+
+    if args.trials < 1:
+        raise FowtInputError(f"--trials: {args.trials} is not allowed; use 1 or more")
+    if args.threads is not None and args.threads < 1:
+        raise FowtInputError(f"--threads: {args.threads} is not allowed; use 1 or more")
+    _check_output(args.out)
+    run = RunSettings(args.duration, args.spin_up, args.dt, args.output_dt)
+    environment = Environment(
+        mean_wind_mps=args.mean_wind, wind_model=args.wind_model, turbulence_class=args.turbulence_class,
+        wave_reference_wind_mps=args.wave_reference_wind,
+    )
+    physics = physics_from_args(args)
+    table = _rotor_table(args.rotor_table)
+    root = check_root_seed(args.seed)
+    wind = _wind_inputs(args, environment, run)
+    sea = _sea(args, physics, environment)
+    progress = not args.quiet
+    if wind is None and sea is None:
+        ds = simulate_trials(range(args.trials), root, physics=physics, environment=environment, run=run,
+                             rotor_table=table, wave_phases=args.wave_phases, threads=args.threads, progress=progress)
+    else:
+        from .simulate import trial_wave_field, trial_wind_mps
+        from .seeds import seed_table
+
+        seeds = seed_table(root, range(args.trials))
+        if wind is None:
+            wind = np.stack([trial_wind_mps(s, environment, run) for s in seeds["wind_seed"]])
+        if sea is None:
+            sea = [trial_wave_field(s, physics, environment, args.wave_phases) for s in seeds["wave_seed"]]
+        ds = simulate_series(wind, sea, physics=physics, run=run, rotor_table=table, threads=args.threads,
+                             progress=progress)
+        ds.attrs["seed_root"] = root
+    ds.attrs["command"] = " ".join(["fowt", *sys.argv[1:]]) if sys.argv else "fowt simulate"
+    write_dataset(ds, args.out)
+    print(f"wrote {args.trials} trajectories × {ds.sizes['time']} samples to {args.out}", file=sys.stderr)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = OneLineParser(
+        prog="fowt",
+        description="Stochastic simulation and rare-event analysis of a floating offshore wind turbine.",
+    )
+    subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
+                                       parser_class=OneLineParser)
+    _simulate_parser(subparsers)
+    stages.register(subparsers)
+    return parser
+
+
+def _one_line_warning(message, category, filename, lineno, line=None) -> str:
+    return f"fowt: warning: {message}\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        with warnings.catch_warnings():
+            warnings.formatwarning = _one_line_warning
+            return int(args.func(args) or 0)
+    except FowtInputError as error:
+        print(f"fowt {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"fowt {args.command}: interrupted; nothing partial was written", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
