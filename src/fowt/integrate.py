@@ -72,7 +72,6 @@ def kernel_parameters(physics: Physics, table: RotorTable, grid: WaveField | Non
     prm[k.P_SIGNED_POWERS] = float(physics.signed_rotor_powers)
     prm[k.P_AXIAL_INERTIA] = float(not physics.no_axial_wave_inertia)
     prm[k.P_GENERATOR_TORQUE] = physics.generator_torque_nm
-    prm[k.P_DERIVATIVE_GAIN] = physics.derivative_gain
     prm[k.P_FIXED_PITCH] = math.nan if physics.fixed_blade_pitch_rad is None else physics.fixed_blade_pitch_rad
     prm[k.P_INITIAL_PITCH] = physics.initial_blade_pitch_rad
     gravity = physics.wave_gravity_mps2 if grid is None else grid.gravity_mps2
@@ -132,10 +131,12 @@ def integrate(
     waves: Sequence[WaveField | None],
     threads: int | None = None,
     progress: bool = False,
+    derivative_gains: np.ndarray | None = None,
 ) -> np.ndarray:
     """Integrate trajectories; returns raw channels ``out[channel, trajectory, sample]`` (Betti frame).
 
-    ``wind_mps`` is (n_traj, run.n_steps + 1), sample i held during step i; ``waves[i]`` None is still water.
+    ``wind_mps`` is (n_traj, run.n_steps + 1), sample i held during step i; ``waves[i]`` None is still water;
+    ``derivative_gains`` (n_traj,) overrides ``physics.derivative_gain`` per trajectory (a K_d sweep in one batch).
     """
     wind = np.ascontiguousarray(wind_mps, dtype=np.float64)
     n_traj = wind.shape[0]
@@ -151,6 +152,11 @@ def integrate(
     omegas = grid.omegas_radps if grid is not None else np.zeros(1)
     n_comp = omegas.size
     mean_weights, point_weights = _sum_weights(grid)
+    gains = np.full(n_traj, physics.derivative_gain) if derivative_gains is None else np.asarray(
+        derivative_gains, dtype=np.float64
+    )
+    if gains.shape != (n_traj,) or not np.all(np.isfinite(gains)):
+        raise ValueError(f"derivative_gains must be {n_traj} finite numbers")
     x0 = np.asarray(physics.initial_state, dtype=np.float64)
     out = np.empty((k.N_CHANNELS, n_traj, run.n_outputs))
     previous_threads = numba.get_num_threads()
@@ -165,7 +171,7 @@ def integrate(
                 view = out[:, start:stop]
                 chunk = np.empty((k.N_CHANNELS, stop - start, run.n_outputs))
                 k.integrate_batch(
-                    prm, x0, wind[start:stop], groups, run.dt_s, run.n_steps, run.spin_up_steps,
+                    prm, x0, wind[start:stop], gains[start:stop], groups, run.dt_s, run.n_steps, run.spin_up_steps,
                     run.output_stride, table.tsr, table.pitch_deg, table.cp, table.ct, waves_on, k_re, k_im,
                     mean_weights, point_weights, omegas, chunk,
                 )

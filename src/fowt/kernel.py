@@ -62,7 +62,6 @@ P_DEPTH_QUIRK = 8  # 1 (Q11) or 0
 P_SIGNED_POWERS = 9  # 1 (Q12) or 0
 P_AXIAL_INERTIA = 10  # 0 (Q13) or 1
 P_GENERATOR_TORQUE = 11  # N m
-P_DERIVATIVE_GAIN = 12
 P_FIXED_PITCH = 13  # rad, NaN when the controller is on
 P_INITIAL_PITCH = 14  # rad
 P_WAVE_F0 = 15  # Hz, first component
@@ -559,7 +558,8 @@ def _record(out: np.ndarray, trajectories: np.ndarray, sample: int, x: np.ndarra
 
 @njit(cache=True, error_model="numpy")
 def integrate_group(
-    prm: np.ndarray, x0: np.ndarray, wind: np.ndarray, trajectories: np.ndarray, dt: float, n_steps: int,
+    prm: np.ndarray, x0: np.ndarray, wind: np.ndarray, gains: np.ndarray, trajectories: np.ndarray, dt: float,
+    n_steps: int,
     first_output: int, stride: int, tsr_grid: np.ndarray, pitch_grid_deg: np.ndarray, cp: np.ndarray,
     ct: np.ndarray, waves_on: bool, k_re: np.ndarray, k_im: np.ndarray, mean_weights: np.ndarray,
     point_weights: np.ndarray, omegas: np.ndarray, out: np.ndarray,
@@ -587,7 +587,9 @@ def integrate_group(
     wind_now = lane_state[5]
     point_elevation = lane_state[6]
     x_out = lane_state[7]
+    kd = lane_state[8]
     for lane in range(LANES):
+        kd[lane] = gains[lane]
         integral[lane] = 0.0
         error_prev[lane] = 0.0
         point_elevation[lane] = 0.0
@@ -595,7 +597,6 @@ def integrate_group(
     fixed_pitch = prm[P_FIXED_PITCH]
     controlled = math.isnan(fixed_pitch)
     incremental = prm[P_INCREMENTAL_PID] != 0.0
-    kd = prm[P_DERIVATIVE_GAIN]
     for lane in range(LANES):
         for q in range(7):
             x[q, lane] = x0[q]
@@ -625,7 +626,7 @@ def integrate_group(
 def _advance(
     prm: np.ndarray, x: np.ndarray, xs: np.ndarray, k1: np.ndarray, k2: np.ndarray, k3: np.ndarray,
     k4: np.ndarray, t: float, dt: float, wind_now: np.ndarray, beta: np.ndarray, integral: np.ndarray,
-    error_prev: np.ndarray, controlled: bool, incremental: bool, kd: float, tsr_grid: np.ndarray,
+    error_prev: np.ndarray, controlled: bool, incremental: bool, kd: np.ndarray, tsr_grid: np.ndarray,
     pitch_grid_deg: np.ndarray, cp: np.ndarray, ct: np.ndarray, waves_on: bool, k_re: np.ndarray,
     k_im: np.ndarray, mean_weights: np.ndarray, omegas: np.ndarray, y_re: np.ndarray, y_im: np.ndarray,
     scratch: np.ndarray, tension_scratch: np.ndarray,
@@ -656,17 +657,18 @@ def _advance(
         if controlled:
             if incremental:
                 beta[lane], integral[lane], error_prev[lane] = paper_pid(
-                    beta[lane], integral[lane], error_prev[lane], rotor_pre, dt, kd
+                    beta[lane], integral[lane], error_prev[lane], rotor_pre, dt, kd[lane]
                 )
             else:
                 beta[lane], integral[lane], error_prev[lane] = standard_pid(
-                    beta[lane], integral[lane], error_prev[lane], x[6, lane], dt, kd
+                    beta[lane], integral[lane], error_prev[lane], x[6, lane], dt, kd[lane]
                 )
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
 def integrate_batch(
-    prm: np.ndarray, x0: np.ndarray, wind: np.ndarray, groups: np.ndarray, dt: float, n_steps: int,
+    prm: np.ndarray, x0: np.ndarray, wind: np.ndarray, gains: np.ndarray, groups: np.ndarray, dt: float,
+    n_steps: int,
     first_output: int, stride: int, tsr_grid: np.ndarray, pitch_grid_deg: np.ndarray, cp: np.ndarray,
     ct: np.ndarray, waves_on: np.ndarray, k_re: np.ndarray, k_im: np.ndarray, mean_weights: np.ndarray,
     point_weights: np.ndarray, omegas: np.ndarray, out: np.ndarray,
@@ -674,14 +676,17 @@ def integrate_batch(
     """All groups in parallel (threads over groups).
 
     ``groups[g, lane]`` is the trajectory index (−1 for padding); ``wind`` is (n_traj, n_steps + 1);
+    ``gains`` is each trajectory's derivative gain K_d;
     ``k_re``/``k_im`` are (n_groups, N, LANES) complex amplitudes ω_j a_j e^{iφ_j}.
     """
     for g in prange(groups.shape[0]):
         lane_wind = np.empty((LANES, n_steps + 1))
+        lane_gains = np.empty(LANES)
         for lane in range(LANES):
             traj = groups[g, lane]
             source = traj if traj >= 0 else groups[g, 0]
             lane_wind[lane, :] = wind[source, :]
-        integrate_group(prm, x0, lane_wind, groups[g], dt, n_steps, first_output, stride, tsr_grid,
+            lane_gains[lane] = gains[source]
+        integrate_group(prm, x0, lane_wind, lane_gains, groups[g], dt, n_steps, first_output, stride, tsr_grid,
                         pitch_grid_deg, cp, ct, waves_on[g], k_re[g], k_im[g], mean_weights, point_weights,
                         omegas, out)

@@ -59,8 +59,12 @@ def simulate_series(
     trials: Sequence[int] | None = None,
     threads: int | None = None,
     progress: bool = False,
+    derivative_gains: Sequence[float] | None = None,
 ) -> xr.Dataset:
-    """Trajectories for given inputs: ``wind_mps`` (n_traj, run.n_steps + 1) held per step, ``waves[i]`` None = still water."""
+    """Trajectories for given inputs: ``wind_mps`` (n_traj, run.n_steps + 1) held per step, ``waves[i]`` None = still water.
+
+    ``derivative_gains`` sets K_d per trajectory (default: ``physics.derivative_gain`` for all).
+    """
     wind = np.atleast_2d(np.asarray(wind_mps, dtype=np.float64))
     if wind.shape[1] < run.n_steps + 1:
         raise FowtInputError(
@@ -69,7 +73,10 @@ def simulate_series(
         )
     if not np.all(np.isfinite(wind[:, : run.n_steps + 1])):
         raise FowtInputError("wind series: contains non-finite values; every sample must be a finite speed in m/s")
-    raw = integ.integrate(physics, rotor_table, run, wind[:, : run.n_steps + 1], waves, threads, progress)
+    raw = integ.integrate(
+        physics, rotor_table, run, wind[:, : run.n_steps + 1], waves, threads, progress,
+        None if derivative_gains is None else np.asarray(derivative_gains, dtype=np.float64),
+    )
     trial_ids = np.arange(wind.shape[0]) if trials is None else np.asarray(trials)
     ds = to_dataset(raw, output_times_s(run), physics, trial_ids)
     ds.attrs["rotor_table"] = rotor_table.source

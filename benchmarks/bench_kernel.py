@@ -1,0 +1,85 @@
+"""Kernel speed: seconds per 2000 s trajectory (1 core, 2 threads), ns per RHS, 10,000-trial projection.
+
+Run on a quiet machine: ``python benchmarks/bench_kernel.py [--trajectories 64]``. The projection adds
+wind and wave synthesis and writing (float32 Zarr, as the pipeline stores it) to the kernel time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import tempfile
+import time
+import warnings
+
+import numba
+import numpy as np
+
+from fowt import integrate as integ
+from fowt import presets
+from fowt.outputs import to_dataset
+from fowt.rotor import default_rotor_table
+from fowt.scenario import Environment, RunSettings
+from fowt.seeds import seed_table
+from fowt.simulate import output_times_s, trial_wave_field, trial_wind_mps
+
+N_STUDY = 10_000
+
+
+def _timed(func) -> float:
+    start = time.perf_counter()
+    func()
+    return time.perf_counter() - start
+
+
+def bench(physics_name: str, n: int) -> None:
+    physics = presets.preset(physics_name)
+    table = default_rotor_table()
+    run = RunSettings()
+    environment = Environment()
+    seeds = seed_table(0, range(n))
+    start = time.perf_counter()
+    wind = np.stack([trial_wind_mps(s, environment, run) for s in seeds["wind_seed"]])
+    seas = [trial_wave_field(s, physics, environment, "seedsequence") for s in seeds["wave_seed"]]
+    synth = time.perf_counter() - start
+    integ.integrate(physics, table, RunSettings(duration_s=1.0, spin_up_s=0.0), wind[:1], seas[:1])
+    one = _timed(lambda: integ.integrate(physics, table, run, wind, seas, threads=1)) / n
+    holder: dict[str, np.ndarray] = {}
+    two = _timed(lambda: holder.update(raw=integ.integrate(physics, table, run, wind, seas, threads=2))) / n
+    folder = tempfile.mkdtemp()
+    try:
+        def write() -> None:
+            ds = to_dataset(holder["raw"], output_times_s(run), physics, np.arange(n)).astype("float32")
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                ds.to_zarr(os.path.join(folder, "b.zarr"), mode="w", consolidated=True, zarr_format=3)
+        writing = _timed(write) / n
+    finally:
+        shutil.rmtree(folder)
+    ns_rhs = one / (4 * run.n_steps) * 1e9
+    per_trial_extra = synth / n + writing
+    projected_threads = N_STUDY * (two + per_trial_extra)
+    projected_jobs = N_STUDY * (one + per_trial_extra) / 2
+    print(f"[{physics_name}] {n} trajectories of {run.duration_s:g} s at dt {run.dt_s:g} s "
+          f"({physics.wave_components} wave components)")
+    print(f"  kernel, 1 core:     {one:.4f} s per trajectory ({ns_rhs:.0f} ns per RHS evaluation)")
+    print(f"  kernel, 2 threads:  {two:.4f} s wall per trajectory")
+    print(f"  wind + waves:       {synth / n * 1e3:.2f} ms per trajectory; writing: {writing * 1e3:.2f} ms")
+    print(f"  10,000 trajectories on 2 cores, end to end: {projected_threads / 60:.1f} min "
+          f"(2 threads in one process), {projected_jobs / 60:.1f} min (two single-threaded jobs)")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--trajectories", type=int, default=64)
+    args = parser.parse_args()
+    print(f"numba {numba.__version__}, {numba.config.NUMBA_NUM_THREADS} threads available, "
+          f"load average {os.getloadavg()[0]:.2f}")
+    warnings.simplefilter("ignore", integ.CoarseTableWarning)
+    for name in ("paper", "corrected"):
+        bench(name, args.trajectories)
+
+
+if __name__ == "__main__":
+    main()
