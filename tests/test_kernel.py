@@ -101,8 +101,9 @@ def test_wave_recurrence_matches_direct_sums(physics):
     mean_weights, _ = integ._sum_weights(fields[0])
     for t in (0.0, 733.25, 1999.95):
         x = rng.uniform(-8, 4, k.LANES)
-        z0 = rng.uniform(-40, -20, k.LANES)
-        z1 = rng.uniform(-20, 0, k.LANES)
+        z1 = rng.uniform(-12, 0, k.LANES)
+        # the paper's strips sit at −0.75 and −0.25 h_sub, and the kernel relies on z0 = 3 z1 there
+        z0 = 3.0 * z1 if physics.still_water_kinematics_depth else rng.uniform(-40, -20, k.LANES)
         y_re = np.empty((physics.wave_components, k.LANES))
         y_im = np.empty_like(y_re)
         elevation = np.empty(k.LANES)

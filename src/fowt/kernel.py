@@ -186,17 +186,38 @@ def rotor_coefficients(
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _phasor_start(prm: np.ndarray, t: float, x: float, direction: float) -> tuple[float, float, float, float, float, float]:
-    """P_0, R_0 and g of the recurrence for θ_j − φ_j = C + B j + A j² at (x, t).
+def _sin_small(a: float) -> float:
+    """sin a; the series to a⁷ is exact to rounding for |a| < 1e-3, where a call would be wasted."""
+    if abs(a) >= 1e-3:
+        return math.sin(a)
+    a2 = a * a
+    return a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0)))
 
-    A = −d κ Δf² x, B = 2π Δf t − 2 d κ f0 Δf x, C = 2π f0 t − d κ f0² x, with κ = (2π)²/g.
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _expm1_small(y: float) -> float:
+    """exp(y) − 1; the series to y⁸ is exact to rounding for |y| < 1e-2."""
+    if abs(y) >= 1e-2:
+        return math.expm1(y)
+    term = 1.0
+    for n in range(8, 1, -1):
+        term = 1.0 + y / n * term
+    return y * term
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _phasor_start(prm: np.ndarray, t: float, x: float, direction: float) -> tuple[float, float, float, float, float, float]:
+    """P_0, R_0 and g = e^{2iA} − 1 of the recurrence for θ_j − φ_j = C + B j + A j² at (x, t).
+
+    A = −d κ Δf² x, B = 2π Δf t − 2 d κ f0 Δf x, C = 2π f0 t − d κ f0² x, with κ = (2π)²/g;
+    Re g = −2 sin² A avoids the cancellation of cos 2A − 1.
     """
     f0, df, kappa = prm[P_WAVE_F0], prm[P_WAVE_DF], prm[P_WAVE_KAPPA]
     a = -direction * kappa * df * df * x
     b = 2.0 * _PI * df * t - 2.0 * direction * kappa * f0 * df * x
     cc = 2.0 * _PI * f0 * t - direction * kappa * f0 * f0 * x
-    sin_a = math.sin(a)
-    return math.cos(cc), math.sin(cc), math.cos(a + b), math.sin(a + b), -2.0 * sin_a * sin_a, math.sin(2.0 * a)
+    sin_a = _sin_small(a)
+    return math.cos(cc), math.sin(cc), math.cos(a + b), math.sin(a + b), -2.0 * sin_a * sin_a, _sin_small(2.0 * a)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -245,11 +266,15 @@ def _depth_start(prm: np.ndarray, z: float) -> tuple[float, float, float]:
     f0, df, kappa = prm[P_WAVE_F0], prm[P_WAVE_DF], prm[P_WAVE_KAPPA]
     return (
         math.exp(kappa * z * f0 * f0),
-        math.exp(kappa * z * (2.0 * f0 * df + df * df)),
-        math.expm1(2.0 * kappa * z * df * df),
+        1.0 + _expm1_small(kappa * z * (2.0 * f0 * df + df * df)),
+        _expm1_small(2.0 * kappa * z * df * df),
     )
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _depth_start_cubed(d: float, s: float, t_minus_1: float) -> tuple[float, float, float]:
+    """The recurrence start at depth 3z from the one at z: exp(3 k z) = exp(k z)³."""
+    return d * d * d, s * s * s, t_minus_1 * (3.0 + t_minus_1 * (3.0 + t_minus_1))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -259,14 +284,23 @@ def wave_kinematics(
 ) -> None:
     """Kinematics at depths z0, z1 (per lane) from the stored Y_j (MODEL.md §7).
 
+    In the paper's geometry (Q11 on) z0 = 3 z1, so the deeper strip's depth factor is the cube of
+    the shallower one's and only one exponential is needed per lane; z0 is then not read.
+
     kin[0..3] = (v_x, v_y, a_x, a_y) at z0, kin[4..7] at z1:
     v_x = Σ e^{k z} Im Y, v_y = Σ e^{k z} Re Y, a_x = Σ ω e^{k z} Re Y, a_y = −Σ ω e^{k z} Im Y.
     """
     depth = _stack_6()
     acc = _stack_8()
+    cubed = prm[P_DEPTH_QUIRK] != 0.0
     for lane in range(LANES):
-        depth[0, lane], depth[1, lane], depth[2, lane] = _depth_start(prm, z0[lane])
         depth[3, lane], depth[4, lane], depth[5, lane] = _depth_start(prm, z1[lane])
+        if cubed:
+            depth[0, lane], depth[1, lane], depth[2, lane] = _depth_start_cubed(
+                depth[3, lane], depth[4, lane], depth[5, lane]
+            )
+        else:
+            depth[0, lane], depth[1, lane], depth[2, lane] = _depth_start(prm, z0[lane])
         for q in range(8):
             acc[q, lane] = 0.0
     for j in range(omegas.size):
@@ -321,8 +355,8 @@ def rhs_lanes(
         submerged = elevation[lane] + x[2, lane] + c.BS_TO_BOTTOM_M
         h_sub = min(submerged, c.FLOATER_HEIGHT_M)
         if depth_quirk:
-            z0[lane] = -0.75 * h_sub
             z1[lane] = -0.25 * h_sub
+            z0[lane] = 3.0 * z1[lane]
         else:
             h_sub = max(h_sub, 0.0)
             bottom_depth = x[2, lane] + c.BS_TO_BOTTOM_M
