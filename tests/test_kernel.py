@@ -10,6 +10,9 @@ import pytest
 from fowt import constants as c
 from fowt import integrate as integ
 from fowt import kernel as k
+from fowt.lanes import LANES
+from fowt.lookup import rotor_coefficients
+from fowt.wave_sums import wave_kinematics, wave_products
 from fowt import presets
 from fowt import reference as ref
 from fowt import waves as wv
@@ -94,23 +97,23 @@ def test_wave_recurrence_matches_direct_sums(physics):
     """The phasor and depth recurrences reproduce the 400/800-term direct sums to 1e-11."""
     rng = np.random.default_rng(5)
     fields = [wv.make_wave_field(physics, 20.0, wv.stream_phases_rad(rng, physics.wave_components))
-              for _ in range(k.LANES)]
-    groups = integ._groups(k.LANES)
+              for _ in range(LANES)]
+    groups = integ._groups(LANES)
     k_re, k_im, _ = integ._lane_amplitudes(fields, groups, physics.wave_components)
     prm = integ.kernel_parameters(physics, default_rotor_table(), fields[0])
     mean_weights, _ = integ._sum_weights(fields[0])
     for t in (0.0, 733.25, 1999.95):
-        x = rng.uniform(-8, 4, k.LANES)
-        z1 = rng.uniform(-12, 0, k.LANES)
+        x = rng.uniform(-8, 4, LANES)
+        z1 = rng.uniform(-12, 0, LANES)
         # the paper's strips sit at −0.75 and −0.25 h_sub, and the kernel relies on z0 = 3 z1 there
-        z0 = 3.0 * z1 if physics.still_water_kinematics_depth else rng.uniform(-40, -20, k.LANES)
-        y_re = np.empty((physics.wave_components, k.LANES))
+        z0 = 3.0 * z1 if physics.still_water_kinematics_depth else rng.uniform(-40, -20, LANES)
+        y_re = np.empty((physics.wave_components, LANES))
         y_im = np.empty_like(y_re)
-        elevation = np.empty(k.LANES)
-        kin = np.empty((8, k.LANES))
-        k.wave_products(prm, t, x, k_re[0], k_im[0], mean_weights, y_re, y_im, elevation)
-        k.wave_kinematics(prm, z0, z1, fields[0].omegas_radps, y_re, y_im, kin)
-        for lane in range(k.LANES):
+        elevation = np.empty(LANES)
+        kin = np.empty((8, LANES))
+        wave_products(prm, t, x, k_re[0], k_im[0], mean_weights, y_re, y_im, elevation)
+        wave_kinematics(prm, z0, z1, fields[0].omegas_radps, y_re, y_im, kin)
+        for lane in range(LANES):
             mean, kinematics = _direct_sums(fields[lane], x[lane], z0[lane], z1[lane], t)
             assert abs(elevation[lane] - mean) < 1e-11
             np.testing.assert_allclose(kin[:, lane], kinematics, rtol=0, atol=1e-11)
@@ -121,10 +124,10 @@ def test_nearest_lookup_matches_reference(aerodyn):
 
     rng = np.random.default_rng(11)
     for tsr, pitch in zip(rng.uniform(-11, 20, 300), rng.uniform(-6, 46, 300)):
-        got = k.rotor_coefficients(aerodyn.tsr, aerodyn.pitch_deg, aerodyn.cp, aerodyn.ct, tsr, pitch, True)
+        got = rotor_coefficients(aerodyn.tsr, aerodyn.pitch_deg, aerodyn.cp, aerodyn.ct, tsr, pitch, True)
         assert got == lookup_nearest(aerodyn, tsr, pitch)
     exact_tie = 0.5 * (aerodyn.pitch_deg[100] + aerodyn.pitch_deg[101])
-    got = k.rotor_coefficients(aerodyn.tsr, aerodyn.pitch_deg, aerodyn.cp, aerodyn.ct, 4.0, exact_tie, True)
+    got = rotor_coefficients(aerodyn.tsr, aerodyn.pitch_deg, aerodyn.cp, aerodyn.ct, 4.0, exact_tie, True)
     assert got == lookup_nearest(aerodyn, 4.0, exact_tie)
 
 
@@ -134,7 +137,7 @@ def test_bilinear_lookup_matches_reference():
     table = default_rotor_table()
     rng = np.random.default_rng(12)
     for tsr, pitch in zip(rng.uniform(0, 16, 300), rng.uniform(-7, 33, 300)):
-        got = k.rotor_coefficients(table.tsr, table.pitch_deg, table.cp, table.ct, tsr, pitch, False)
+        got = rotor_coefficients(table.tsr, table.pitch_deg, table.cp, table.ct, tsr, pitch, False)
         np.testing.assert_allclose(got, lookup_bilinear(table, tsr, pitch), rtol=1e-13, atol=1e-15)
 
 
@@ -164,7 +167,7 @@ def test_trajectory_is_bitwise_independent_of_batch_and_threads():
     physics = presets.PAPER
     table = default_rotor_table()
     run = RunSettings(duration_s=20.0, spin_up_s=5.0, dt_s=0.05, output_dt_s=0.5)
-    n = 2 * k.LANES + 3
+    n = 2 * LANES + 3
     wind, seas = _short_inputs(physics, n, run, seed=4)
     seas[5] = None
     full = integ.integrate(physics, table, run, wind, seas, threads=2)

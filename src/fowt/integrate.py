@@ -12,12 +12,15 @@ from tqdm.auto import tqdm
 
 from . import constants as c
 from . import kernel as k
+from . import params as pm
+from .lanes import LANES, MAX_COMPONENTS
+from .rhs import rhs_lanes
 from .presets import Physics
 from .rotor import RotorTable
 from .scenario import RunSettings
 from .waves import WaveField
 
-TRAJECTORIES_PER_CALL = 4 * k.LANES
+TRAJECTORIES_PER_CALL = 4 * LANES
 
 
 class CoarseTableWarning(UserWarning):
@@ -59,29 +62,29 @@ def _wave_grid(waves: Sequence[WaveField | None]) -> WaveField | None:
 
 def kernel_parameters(physics: Physics, table: RotorTable, grid: WaveField | None) -> np.ndarray:
     """The kernel's parameter vector (layout in :mod:`fowt.kernel`)."""
-    prm = np.zeros(k.N_PARAMS)
-    prm[k.P_DRAG_FACTOR] = 2.0 if physics.double_drag else 1.0
-    prm[k.P_PARALLEL_SIGN] = 1.0 if physics.parallel_drag_sign else -1.0
-    prm[k.P_BUOYANCY_QUIRK] = float(physics.buoyancy_lever_arm)
-    prm[k.P_WAVE_DIRECTION] = physics.wave_direction
-    prm[k.P_VERTICAL_SIGN] = 1.0 if physics.wave_vertical_sign else -1.0
-    prm[k.P_NEAREST] = float(uses_nearest_lookup(physics, table))
-    prm[k.P_INCREMENTAL_PID] = float(physics.incremental_pid)
-    prm[k.P_TENSION_QUIRK] = float(physics.tension_diagnostic)
-    prm[k.P_DEPTH_QUIRK] = float(physics.still_water_kinematics_depth)
-    prm[k.P_SIGNED_POWERS] = float(physics.signed_rotor_powers)
-    prm[k.P_AXIAL_INERTIA] = float(not physics.no_axial_wave_inertia)
-    prm[k.P_GENERATOR_TORQUE] = physics.generator_torque_nm
-    prm[k.P_FIXED_PITCH] = math.nan if physics.fixed_blade_pitch_rad is None else physics.fixed_blade_pitch_rad
-    prm[k.P_INITIAL_PITCH] = physics.initial_blade_pitch_rad
+    prm = np.zeros(pm.N_PARAMS)
+    prm[pm.P_DRAG_FACTOR] = 2.0 if physics.double_drag else 1.0
+    prm[pm.P_PARALLEL_SIGN] = 1.0 if physics.parallel_drag_sign else -1.0
+    prm[pm.P_BUOYANCY_QUIRK] = float(physics.buoyancy_lever_arm)
+    prm[pm.P_WAVE_DIRECTION] = physics.wave_direction
+    prm[pm.P_VERTICAL_SIGN] = 1.0 if physics.wave_vertical_sign else -1.0
+    prm[pm.P_NEAREST] = float(uses_nearest_lookup(physics, table))
+    prm[pm.P_INCREMENTAL_PID] = float(physics.incremental_pid)
+    prm[pm.P_TENSION_QUIRK] = float(physics.tension_diagnostic)
+    prm[pm.P_DEPTH_QUIRK] = float(physics.still_water_kinematics_depth)
+    prm[pm.P_SIGNED_POWERS] = float(physics.signed_rotor_powers)
+    prm[pm.P_AXIAL_INERTIA] = float(not physics.no_axial_wave_inertia)
+    prm[pm.P_GENERATOR_TORQUE] = physics.generator_torque_nm
+    prm[pm.P_FIXED_PITCH] = math.nan if physics.fixed_blade_pitch_rad is None else physics.fixed_blade_pitch_rad
+    prm[pm.P_INITIAL_PITCH] = physics.initial_blade_pitch_rad
     gravity = physics.wave_gravity_mps2 if grid is None else grid.gravity_mps2
-    prm[k.P_WAVE_KAPPA] = (2.0 * math.pi) ** 2 / gravity
+    prm[pm.P_WAVE_KAPPA] = (2.0 * math.pi) ** 2 / gravity
     if grid is not None:
-        prm[k.P_WAVE_F0] = grid.frequencies_hz[0]
+        prm[pm.P_WAVE_F0] = grid.frequencies_hz[0]
         # numpy.linspace's own step: f[1] − f[0] would carry the rounding of f[1] (~1e-13 relative).
-        prm[k.P_WAVE_DF] = (grid.frequencies_hz[-1] - grid.frequencies_hz[0]) / (grid.frequencies_hz.size - 1)
-        prm[k.P_WAVE_DIRECTION] = grid.direction
-    prm[k.P_OUTPUT_X] = physics.initial_state[0]
+        prm[pm.P_WAVE_DF] = (grid.frequencies_hz[-1] - grid.frequencies_hz[0]) / (grid.frequencies_hz.size - 1)
+        prm[pm.P_WAVE_DIRECTION] = grid.direction
+    prm[pm.P_OUTPUT_X] = physics.initial_state[0]
     return prm
 
 
@@ -100,15 +103,15 @@ def _sum_weights(grid: WaveField | None) -> tuple[np.ndarray, np.ndarray]:
 
 def _groups(n_trajectories: int) -> np.ndarray:
     """Trajectory index per (group, lane); −1 pads the last group."""
-    n_groups = -(-n_trajectories // k.LANES)
-    groups = np.full(n_groups * k.LANES, -1, dtype=np.int64)
+    n_groups = -(-n_trajectories // LANES)
+    groups = np.full(n_groups * LANES, -1, dtype=np.int64)
     groups[:n_trajectories] = np.arange(n_trajectories)
-    return groups.reshape(n_groups, k.LANES)
+    return groups.reshape(n_groups, LANES)
 
 
 def _lane_amplitudes(waves: Sequence[WaveField | None], groups: np.ndarray, n_comp: int) -> tuple[np.ndarray, ...]:
     """Complex amplitudes ω_j a_j e^{iφ_j} laid out (group, component, lane), and which groups have waves."""
-    k_re = np.zeros((groups.shape[0], n_comp, k.LANES))
+    k_re = np.zeros((groups.shape[0], n_comp, LANES))
     k_im = np.zeros_like(k_re)
     waves_on = np.zeros(groups.shape[0], dtype=np.bool_)
     for g, lanes in enumerate(groups):
@@ -144,8 +147,8 @@ def integrate(
         raise ValueError(f"wind must be (n_trajectories, {run.n_steps + 1}); got {wind.shape}")
     if len(waves) != n_traj:
         raise ValueError(f"{len(waves)} wave fields for {n_traj} trajectories")
-    if any(w is not None and w.frequencies_hz.size > k.MAX_COMPONENTS for w in waves):
-        raise ValueError(f"the kernel takes at most {k.MAX_COMPONENTS} wave components")
+    if any(w is not None and w.frequencies_hz.size > MAX_COMPONENTS for w in waves):
+        raise ValueError(f"the kernel takes at most {MAX_COMPONENTS} wave components")
     wind = np.ascontiguousarray(wind[:, : run.n_steps + 1])
     grid = _wave_grid(waves)
     prm = kernel_parameters(physics, table, grid)
@@ -198,14 +201,14 @@ def rhs(
     omegas = grid.omegas_radps if grid is not None else np.zeros(1)
     k_re, k_im, waves_on = _lane_amplitudes([waves], groups, omegas.size)
     mean_weights, _ = _sum_weights(grid)
-    x = np.repeat(np.asarray(state, dtype=np.float64)[:, None], k.LANES, axis=1)
-    dxdt = np.empty((7, k.LANES))
-    tension = np.empty(k.LANES)
-    y_re = np.empty((omegas.size, k.LANES))
+    x = np.repeat(np.asarray(state, dtype=np.float64)[:, None], LANES, axis=1)
+    dxdt = np.empty((7, LANES))
+    tension = np.empty(LANES)
+    y_re = np.empty((omegas.size, LANES))
     y_im = np.empty_like(y_re)
-    k.rhs_lanes(
-        prm, x, float(t_s), np.full(k.LANES, float(wind_mps)), np.full(k.LANES, float(blade_pitch_rad)),
+    rhs_lanes(
+        prm, x, float(t_s), np.full(LANES, float(wind_mps)), np.full(LANES, float(blade_pitch_rad)),
         table.tsr, table.pitch_deg, table.cp, table.ct, bool(waves_on[0]), k_re[0], k_im[0], mean_weights,
-        omegas, y_re, y_im, np.empty((12, k.LANES)), dxdt, tension,
+        omegas, y_re, y_im, np.empty((12, LANES)), dxdt, tension,
     )
     return dxdt[:, 0].copy(), float(tension[0])
