@@ -1,0 +1,58 @@
+# fowt: the reproducible pipeline. `snakemake -c2` runs the whole study (config/config.yaml);
+# `snakemake -c2 --configfile config/quick.yaml` is a one-minute demo. See docs/pipeline.md.
+#
+# This file only loads and validates the config and includes the stages; the rules live in
+# workflow/rules/*.smk and shell out to `fowt <stage>` (src/fowt/stages.py).
+
+import sys
+from pathlib import Path
+
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+try:
+    import fowt.config
+except ImportError:  # a checkout without `pip install -e .`
+    sys.path.insert(0, str(Path(workflow.basedir) / "src"))
+    import fowt.config
+import yaml
+from fowt.errors import FowtInputError
+
+# The config file: config/config.yaml, the full study, is the default; --configfile variants and
+# --config values are merged on top of it (later wins, mappings merge key by key, as Snakemake
+# merges config files). Loaded here rather than with `configfile:` so that a bad config gives
+# exactly one line of output.
+DEFAULT_CONFIG = Path(workflow.basedir) / "config" / "config.yaml"
+config.update(fowt.config.merge_config(yaml.safe_load(DEFAULT_CONFIG.read_text(encoding="utf-8")), config))
+
+# Validate every field (JSON schema, then the consistency checks) before any job is planned:
+# one line naming the field and what is allowed, exit status 2, nothing in results/ touched.
+SCHEMA = Path(workflow.basedir) / "workflow" / "schemas" / "config.schema.yaml"
+try:
+    STUDY = fowt.config.validate_config(config, yaml.safe_load(SCHEMA.read_text(encoding="utf-8")))
+except FowtInputError as exc:
+    print(f"fowt: error: {' '.join(str(exc).split())}", file=sys.stderr)
+    sys.exit(2)
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/seeds.smk"
+include: "workflow/rules/simulate.smk"
+include: "workflow/rules/ensemble.smk"
+include: "workflow/rules/bands.smk"
+include: "workflow/rules/distributions.smk"
+include: "workflow/rules/steady.smk"
+include: "workflow/rules/kd_sweep.smk"
+include: "workflow/rules/catalog.smk"
+
+
+localrules: all, simulation_spec, rotor_table, seeds, catalog
+
+
+rule all:
+    input:
+        CATALOG,
+        ENSEMBLE,
+        PRODUCTS,
+    default_target: True

@@ -1,0 +1,238 @@
+"""Benchmark a whole pipeline run: wall time, peak memory, store size (targets of the full study).
+
+    .venv/bin/python benchmarks/bench_pipeline.py                  # the full default study, snakemake -c2
+    .venv/bin/python benchmarks/bench_pipeline.py --configfile config/quick.yaml
+    .venv/bin/python benchmarks/bench_pipeline.py --config n_trials=200   # a slice, extrapolated
+
+It runs ``snakemake --cores N`` on the repository's Snakefile in a scratch working directory
+(``benchmarks/output/<label>/`` by default; a fresh ``results/`` unless ``--reuse``), shows
+Snakemake's progress as it goes, and samples the resident memory of the whole process tree
+(Snakemake and every job) twice a second. It writes ``benchmarks/output/<label>.json`` with:
+
+- ``wall_s``: wall time of the run;
+- ``peak_rss_bytes``: the largest summed RSS of the process tree seen (all concurrent jobs);
+- ``store_bytes``: disk use of ``results/`` (hard-linked files counted once: the ensemble shares
+  its chunks with the blocks), plus a per-product breakdown;
+- per-rule totals from the rules' ``benchmark:`` files (count, seconds, max RSS);
+- for a run with fewer trials than the full study, ``extrapolated_full_wall_s``: the time of the
+  stages that grow with the trial count (simulation, ensemble, bands, distributions) scaled to
+  10,000 trials, plus the rest as measured (a rough guide only; so is the extrapolated store size).
+
+Targets for the full default run (10,000 trials, ``snakemake -c2``): ≤ 15 min wall,
+≤ 4 GB peak memory, store ≤ 2 GB. Linux only (reads /proc).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+OUTPUT = REPO / "benchmarks" / "output"
+TARGETS = {"wall_s": 15 * 60, "peak_rss_bytes": 4 * 10**9, "store_bytes": 2 * 10**9}
+FULL_TRIALS = 10_000
+SCALES_WITH_TRIALS = ("simulate_block", "ensemble", "bands", "distributions", "seeds")
+PAGE = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096
+
+
+def _children() -> dict[int, list[int]]:
+    tree: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat", encoding="ascii", errors="replace") as handle:
+                fields = handle.read().rsplit(")", 1)[1].split()
+            tree.setdefault(int(fields[1]), []).append(int(entry))
+        except (OSError, IndexError, ValueError):
+            continue
+    return tree
+
+
+def tree_rss(root: int) -> int:
+    """Summed resident memory (bytes) of ``root`` and all its descendants."""
+    tree = _children()
+    total, stack = 0, [root]
+    while stack:
+        pid = stack.pop()
+        stack.extend(tree.get(pid, []))
+        try:
+            with open(f"/proc/{pid}/statm", encoding="ascii") as handle:
+                total += int(handle.read().split()[1]) * PAGE
+        except (OSError, IndexError, ValueError):
+            continue
+    return total
+
+
+class MemorySampler(threading.Thread):
+    def __init__(self, pid: int, interval: float = 0.5) -> None:
+        super().__init__(daemon=True)
+        self.pid, self.interval, self.peak = pid, interval, 0
+        self._halt = threading.Event()
+
+    def run(self) -> None:
+        while not self._halt.is_set():
+            self.peak = max(self.peak, tree_rss(self.pid))
+            self._halt.wait(self.interval)
+
+    def stop(self) -> int:
+        self._halt.set()
+        self.join()
+        return self.peak
+
+
+def disk_usage(path: Path) -> tuple[int, int]:
+    """(allocated bytes, apparent bytes) of the files under ``path``, each inode counted once."""
+    seen: set[tuple[int, int]] = set()
+    allocated = apparent = 0
+    for root, _, files in os.walk(path):
+        for name in files:
+            try:
+                st = os.lstat(os.path.join(root, name))
+            except OSError:
+                continue
+            key = (st.st_dev, st.st_ino)
+            if key in seen:
+                continue
+            seen.add(key)
+            allocated += st.st_blocks * 512
+            apparent += st.st_size
+    return allocated, apparent
+
+
+def rule_benchmarks(logs: Path) -> dict[str, dict[str, float]]:
+    """Per rule: jobs, total and max seconds, max RSS (MB) from the ``benchmark:`` TSVs."""
+    out: dict[str, dict[str, float]] = {}
+    root = logs / "benchmarks"
+    for tsv in sorted(root.rglob("*.tsv")):
+        rule = tsv.relative_to(root).parts[0].removesuffix(".tsv")
+        with open(tsv, newline="") as handle:
+            rows = list(csv.DictReader(handle, delimiter="\t"))
+        for row in rows:
+            entry = out.setdefault(rule, {"jobs": 0, "total_s": 0.0, "max_s": 0.0, "max_rss_mb": 0.0})
+            seconds = float(row.get("s", 0) or 0)
+            rss = row.get("max_rss", "NA")
+            entry["jobs"] += 1
+            entry["total_s"] += seconds
+            entry["max_s"] = max(entry["max_s"], seconds)
+            if rss not in ("NA", "", None):
+                entry["max_rss_mb"] = max(entry["max_rss_mb"], float(rss))
+    return out
+
+
+def _fmt_bytes(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if abs(n) < 1000 or unit == "TB":
+            return f"{n:.1f} {unit}" if unit != "B" else f"{int(n)} B"
+        n /= 1000
+    return f"{n:.1f} TB"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--configfile", nargs="+", default=[], help="config variants merged on config/config.yaml")
+    parser.add_argument("--config", nargs="+", default=[], metavar="KEY=VALUE", help="Snakemake --config overrides")
+    parser.add_argument("--cores", type=int, default=2)
+    parser.add_argument("--label", help="name of the run (default: from the config)")
+    parser.add_argument("--workdir", type=Path, help="working directory (default: benchmarks/output/<label>)")
+    parser.add_argument("--reuse", action="store_true", help="keep an existing results/ (measure an incremental run)")
+    parser.add_argument("--clean", action="store_true", help="delete the working directory afterwards")
+    parser.add_argument("snakemake_args", nargs=argparse.REMAINDER, help="after --: more snakemake arguments")
+    args = parser.parse_args(argv)
+
+    label = args.label or "-".join(
+        [Path(c).stem for c in args.configfile] + [c.replace("=", "") for c in args.config]
+    ) or "default"
+    workdir = (args.workdir or OUTPUT / label).resolve()
+    if not args.reuse:
+        for name in ("results", "logs", ".snakemake"):
+            shutil.rmtree(workdir / name, ignore_errors=True)
+    workdir.mkdir(parents=True, exist_ok=True)
+
+    cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "Snakefile"), "--directory", str(workdir),
+           "--cores", str(args.cores)]
+    if args.configfile:
+        cmd += ["--configfile", *[str(Path(c).resolve()) for c in args.configfile]]
+    if args.config:
+        cmd += ["--config", *args.config]
+    extra = [a for a in args.snakemake_args if a != "--"]
+    cmd += extra
+    env = dict(os.environ)
+    env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
+    print("$", " ".join(cmd), flush=True)
+
+    started = time.perf_counter()
+    proc = subprocess.Popen(cmd, env=env)
+    sampler = MemorySampler(proc.pid)
+    sampler.start()
+    code = proc.wait()
+    wall = time.perf_counter() - started
+    peak = sampler.stop()
+
+    results = workdir / "results"
+    allocated, apparent = disk_usage(results) if results.exists() else (0, 0)
+    products = {}
+    if results.exists():
+        for entry in sorted(results.iterdir()):
+            products[entry.name] = disk_usage(entry)[0] if entry.is_dir() else entry.stat().st_blocks * 512
+    rules = rule_benchmarks(workdir / "logs")
+    n_trials = None
+    ensemble_meta = results / "ensemble.zarr" / "zarr.json"
+    if ensemble_meta.exists():
+        n_trials = json.loads(ensemble_meta.read_text()).get("attributes", {}).get("n_trials")
+    record = {
+        "label": label,
+        "command": cmd,
+        "exit_code": code,
+        "cores": args.cores,
+        "n_trials": n_trials,
+        "wall_s": round(wall, 1),
+        "peak_rss_bytes": peak,
+        "store_bytes": allocated,
+        "store_apparent_bytes": apparent,
+        "products_bytes": products,
+        "rules": rules,
+        "host": {"platform": platform.platform(), "cpus": os.cpu_count(), "python": platform.python_version()},
+        "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "targets": TARGETS,
+    }
+    if n_trials and n_trials < FULL_TRIALS and "simulate_block" in rules:
+        # the stages whose work grows with the trial count, spread over the cores
+        scaled = sum(rules.get(rule, {}).get("total_s", 0.0) for rule in SCALES_WITH_TRIALS) / max(1, args.cores)
+        factor = FULL_TRIALS / n_trials
+        record["extrapolated_full_wall_s"] = round(wall + scaled * (factor - 1), 1)
+        record["extrapolated_full_store_bytes"] = int(
+            products.get("blocks", 0) * factor + (allocated - products.get("blocks", 0))
+        )
+    OUTPUT.mkdir(parents=True, exist_ok=True)
+    out = OUTPUT / f"{label}.json"
+    out.write_text(json.dumps(record, indent=2) + "\n")
+
+    print(f"\n{label}: exit {code}, {n_trials} trials, {args.cores} cores")
+    print(f"  wall time     {wall / 60:8.2f} min   (target <= {TARGETS['wall_s'] / 60:.0f} min for the full study)")
+    print(f"  peak memory   {_fmt_bytes(peak):>10}   (target <= {_fmt_bytes(TARGETS['peak_rss_bytes'])})")
+    print(f"  results/      {_fmt_bytes(allocated):>10}   (target <= {_fmt_bytes(TARGETS['store_bytes'])}; apparent {_fmt_bytes(apparent)})")
+    for name, size in products.items():
+        print(f"    {name:<20} {_fmt_bytes(size):>10}")
+    for rule, entry in rules.items():
+        print(f"  rule {rule:<16} {int(entry['jobs']):4d} jobs {entry['total_s']:9.1f} s  max RSS {entry['max_rss_mb']:7.0f} MB")
+    if "extrapolated_full_wall_s" in record:
+        print(f"  extrapolated to {FULL_TRIALS} trials: wall {record['extrapolated_full_wall_s'] / 60:.1f} min, "
+              f"store {_fmt_bytes(record['extrapolated_full_store_bytes'])}")
+    print(f"  -> {out}")
+    if args.clean:
+        shutil.rmtree(workdir, ignore_errors=True)
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,29 @@
+# Conda environment of the pipeline's rules (`snakemake --sdm conda`): fowt's runtime
+# dependencies, the same packages and lower bounds as [project].dependencies in pyproject.toml
+# (tests/test_envs_sync.py keeps the two in sync). fowt itself runs from the checkout's src/
+# (the workflow puts it on PYTHONPATH under --sdm conda).
+# conda names differ from PyPI for: matplotlib -> matplotlib-base, snakemake -> snakemake-minimal.
+name: fowt
+channels:
+  - conda-forge
+  - bioconda
+  - nodefaults
+dependencies:
+  - python >=3.11
+  - pip
+  - numpy >=1.26
+  - numba >=0.60
+  - scipy >=1.11
+  - xarray >=2024.6
+  - zarr >=3.0
+  - netcdf4 >=1.6
+  - pandas >=2.1
+  - tqdm >=4.66
+  - matplotlib-base >=3.8
+  - pyyaml >=6.0
+  - jsonschema >=4.20
+  - pystac >=1.10
+  - fsspec >=2024.6
+  - aiohttp >=3.9
+  - requests >=2.31
+  - snakemake-minimal >=9.0

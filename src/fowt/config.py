@@ -1,0 +1,742 @@
+"""The study configuration: validated, typed, and hashed by the parts each stage depends on.
+
+This module is YAML-free: it takes the config as a plain ``dict`` (what Snakemake's ``config`` or a
+YAML loader gives) and returns a :class:`StudyConfig`. Validation has two layers, both run before
+any job starts:
+
+1. the JSON schema (``workflow/schemas/config.schema.yaml``): keys, types and ranges;
+2. Python checks: values that must agree with each other (spin-up shorter than the run, a stride
+   shorter than the output series, ...), physics overrides against :class:`~fowt.presets.Physics`
+   and the rotor table file.
+
+Every failure is a :class:`~fowt.errors.FowtInputError` with one line naming the field and what is
+allowed, e.g. ``config: n_trials: -5 is not allowed; use an integer from 1 to 1000000``.
+
+Hashes (:func:`config_hash`) are SHA-256 over canonical JSON. The simulation hash covers exactly
+what changes a trajectory: the resolved physics, the environment, the time grid, the seed root,
+the wave-phase method and the rotor table's *content*. Trial count, block size, threads and the
+analysis settings are not in it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import os
+import typing
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import FowtInputError
+from .presets import Physics, preset
+from .scenario import TURBULENCE_CLASSES, WIND_MODELS, Environment, RunSettings
+
+#: Bumped when the on-disk layout of a simulation block changes, so old blocks are not reused.
+BLOCK_FORMAT = 1
+#: Characters of the hex digest used in paths.
+HASH_LENGTH = 16
+MAX_TRIALS = 1_000_000
+BUNDLED_ROTOR_FILE = "Cp_Ct_Cq.NREL5MW.txt"  # = fowt.rotor.BUNDLED_TABLE_FILE (not imported: keeps this module light)
+BUNDLED_ROTOR_LABEL = f"bundled ROSCO NREL-5MW ({BUNDLED_ROTOR_FILE})"  # = fowt.rotor.BUNDLED_TABLE_SOURCE
+BUNDLED = "bundled"
+WAVE_PHASES = ("seedsequence", "numpy-legacy")
+
+
+def default_schema_path() -> Path:
+    """``workflow/schemas/config.schema.yaml`` of the checkout this module lives in."""
+    return Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
+
+
+# ----------------------------------------------------------------------------------------------
+# Hashing
+# ----------------------------------------------------------------------------------------------
+
+
+def canonical_json(value: Any) -> str:
+    """Deterministic JSON: sorted keys, no spaces, tuples as lists, NumPy scalars as Python."""
+    return json.dumps(_plain(value), sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def config_hash(section: Any, length: int = HASH_LENGTH) -> str:
+    """Hex SHA-256 (first ``length`` characters) of a config section's canonical JSON."""
+    return hashlib.sha256(canonical_json(section).encode()).hexdigest()[:length]
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for chunk in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(chunk)
+    return digest.hexdigest()
+
+
+def _plain(value: Any) -> Any:
+    if dataclasses.is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+# ----------------------------------------------------------------------------------------------
+# Typed settings
+# ----------------------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class RotorSource:
+    """Where the rotor table comes from (``path`` None = the bundled ROSCO table) and its content hash."""
+
+    path: Path | None
+    sha256: str
+
+    @property
+    def label(self) -> str:
+        return BUNDLED_ROTOR_LABEL if self.path is None else str(self.path)
+
+    @property
+    def suffix(self) -> str:
+        return Path(BUNDLED_ROTOR_FILE).suffix if self.path is None else self.path.suffix.lower()
+
+    def file(self) -> Path:
+        """The file to read (the bundled one when ``path`` is None)."""
+        if self.path is not None:
+            return self.path
+        return Path(str(resources.files("fowt").joinpath("data", BUNDLED_ROTOR_FILE)))
+
+
+@dataclass(frozen=True)
+class BandsSettings:
+    percentiles: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class DistributionSettings:
+    bins: int
+    stride: int
+
+
+@dataclass(frozen=True)
+class SteadySettings:
+    """Steady runs last ``duration_s`` (nothing discarded); summaries are over the last ``window_s``."""
+
+    duration_s: float
+    window_s: float
+
+
+@dataclass(frozen=True)
+class KdSweepSettings:
+    kd_min: float
+    kd_max: float
+    kd_count: int
+    duration_s: float
+
+    @property
+    def kd_values(self) -> np.ndarray:
+        return np.linspace(self.kd_min, self.kd_max, self.kd_count)
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """The whole study, typed and validated."""
+
+    n_trials: int
+    block_size: int
+    seed_root: int
+    physics: Physics
+    physics_overrides: Mapping[str, Any]
+    environment: Environment
+    run: RunSettings
+    wave_phases: str
+    rotor: RotorSource
+    threads: int
+    bands: BandsSettings
+    distributions: DistributionSettings
+    steady: SteadySettings
+    kd_sweep: KdSweepSettings
+
+    # -- blocks ---------------------------------------------------------------------------------
+
+    def blocks(self) -> list[tuple[int, int]]:
+        """``(start, stop)`` of every block: block k holds trials k·B … min((k+1)·B, N) − 1."""
+        return block_ranges(self.n_trials, self.block_size)
+
+    # -- what each stage depends on ---------------------------------------------------------------
+
+    def simulation_spec(self) -> dict[str, Any]:
+        """Everything a trajectory depends on (and nothing else): the input of the simulation hash."""
+        return {
+            "block_format": BLOCK_FORMAT,
+            "physics": physics_to_dict(self.physics),
+            "environment": _plain(self.environment),
+            "run": _plain(self.run),
+            "seed_root": self.seed_root,
+            "wave_phases": self.wave_phases,
+            "rotor_table_sha256": self.rotor.sha256,
+        }
+
+    @property
+    def simulation_hash(self) -> str:
+        return config_hash(self.simulation_spec())
+
+    def steady_run(self) -> RunSettings:
+        """The steady runs' time grid: the study's dt and output step, the steady duration, no spin-up."""
+        return RunSettings(
+            duration_s=self.steady.duration_s,
+            spin_up_s=0.0,
+            dt_s=self.run.dt_s,
+            output_dt_s=self.run.output_dt_s,
+        )
+
+    def steady_spec(self) -> dict[str, Any]:
+        """What the steady runs depend on: physics, rotor table, dt and output step, duration and window."""
+        return {
+            "physics": physics_to_dict(self.physics),
+            "run": _plain(self.steady_run()),
+            "window_s": self.steady.window_s,
+            "rotor_table_sha256": self.rotor.sha256,
+        }
+
+    def kd_sweep_spec(self) -> dict[str, Any]:
+        return {
+            "physics": physics_to_dict(self.physics),
+            "environment": _plain(self.environment),
+            "kd_sweep": _plain(self.kd_sweep),
+            "seed_root": self.seed_root,
+            "rotor_table_sha256": self.rotor.sha256,
+        }
+
+    def study_spec(self) -> dict[str, Any]:
+        """The whole resolved study (for provenance, not for paths)."""
+        return {
+            "n_trials": self.n_trials,
+            "block_size": self.block_size,
+            "seed_root": self.seed_root,
+            "preset": self.physics.name,
+            "physics_overrides": dict(self.physics_overrides),
+            "physics": physics_to_dict(self.physics),
+            "environment": _plain(self.environment),
+            "run": _plain(self.run),
+            "wave_phases": self.wave_phases,
+            "rotor_table": self.rotor.label,
+            "rotor_table_sha256": self.rotor.sha256,
+            "threads": self.threads,
+            "analysis": {
+                "bands": _plain(self.bands),
+                "distributions": _plain(self.distributions),
+                "steady": _plain(self.steady),
+                "kd_sweep": _plain(self.kd_sweep),
+            },
+        }
+
+    @property
+    def study_hash(self) -> str:
+        spec = self.study_spec()
+        spec.pop("threads")
+        spec.pop("rotor_table")
+        return config_hash(spec)
+
+
+def block_ranges(n_trials: int, block_size: int) -> list[tuple[int, int]]:
+    """Trials ``0 … n_trials − 1`` cut into consecutive blocks of ``block_size`` (the last may be short)."""
+    return [(start, min(start + block_size, n_trials)) for start in range(0, n_trials, block_size)]
+
+
+# ----------------------------------------------------------------------------------------------
+# (De)serialising settings for the stage commands
+# ----------------------------------------------------------------------------------------------
+
+
+def physics_to_dict(physics: Physics) -> dict[str, Any]:
+    return _plain(physics)
+
+
+def physics_from_dict(data: Mapping[str, Any]) -> Physics:
+    values = dict(data)
+    name = values.pop("name", "paper")
+    if "initial_state" in values and values["initial_state"] is not None:
+        values["initial_state"] = tuple(float(x) for x in values["initial_state"])
+    return preset(name, **values)
+
+
+def environment_from_dict(data: Mapping[str, Any]) -> Environment:
+    return Environment(**_typed_fields(Environment, dict(data), "environment"))
+
+
+def run_from_dict(data: Mapping[str, Any]) -> RunSettings:
+    return RunSettings(**_typed_fields(RunSettings, dict(data), "run"))
+
+
+# ----------------------------------------------------------------------------------------------
+# Validation
+# ----------------------------------------------------------------------------------------------
+
+
+def validate_config(
+    config: Mapping[str, Any],
+    schema: Mapping[str, Any] | None = None,
+    *,
+    base_dir: str | os.PathLike | None = None,
+) -> StudyConfig:
+    """Check ``config`` against the JSON schema and the Python rules; return the typed study.
+
+    ``schema`` is the parsed ``config.schema.yaml`` (None skips the schema layer: the Python
+    layer still checks every field, with the same messages for the common errors). ``base_dir``
+    resolves a relative ``rotor_table`` (default: the working directory). Raises
+    :class:`FowtInputError` with a one-line message starting ``config:``.
+    """
+    if not isinstance(config, Mapping):
+        raise FowtInputError(f"config: {type(config).__name__} is not allowed; the config must be a mapping of keys")
+    if schema is not None:
+        check_schema(config, schema)
+    return _build(config, Path(base_dir) if base_dir is not None else Path.cwd(), schema)
+
+
+def check_schema(config: Mapping[str, Any], schema: Mapping[str, Any]) -> None:
+    """Raise :class:`FowtInputError` for the first (best) JSON-schema violation, in one line."""
+    import jsonschema
+
+    validator_cls = jsonschema.validators.validator_for(schema)
+    validator = validator_cls(schema)
+    errors = list(validator.iter_errors(_plain(config)))
+    if not errors:
+        return
+    # Report the error highest in the document (shortest path), then the earliest by key order.
+    error = min(errors, key=lambda e: (len(e.absolute_path), [str(p) for p in e.absolute_path]))
+    error = jsonschema.exceptions.best_match([e for e in errors if list(e.absolute_path) == list(error.absolute_path)]) or error
+    raise FowtInputError(format_schema_error(error))
+
+
+def field_name(path: Sequence[Any]) -> str:
+    """``['analysis', 'bands', 'percentiles', 2]`` → ``analysis.bands.percentiles[2]``."""
+    text = ""
+    for part in path:
+        if isinstance(part, int):
+            text += f"[{part}]"
+        else:
+            text += f".{part}" if text else str(part)
+    return text
+
+
+def format_schema_error(error: Any) -> str:
+    """One line naming the field, the value and what is allowed."""
+    path = list(error.absolute_path)
+    name = field_name(path)
+    where = f" in {name}" if name else " at the top level"
+    schema = error.schema if isinstance(error.schema, Mapping) else {}
+    if error.validator == "additionalProperties":
+        allowed = sorted(schema.get("properties", {}))
+        unknown = sorted(set(error.instance) - set(allowed))
+        key = unknown[0] if unknown else "?"
+        return f"config: unknown key {key!r}{where}; allowed: {', '.join(allowed)}"
+    if error.validator == "required":
+        missing = [k for k in error.validator_value if k not in error.instance]
+        key = missing[0] if missing else "?"
+        sub = schema.get("properties", {}).get(key, {})
+        return f"config: missing key {key!r}{where}; give {describe(sub)}"
+    if error.validator in ("minItems", "maxItems", "uniqueItems"):
+        return f"config: {name}: {_show(error.instance)} is not allowed; use {describe(schema)}"
+    return f"config: {name or 'config'}: {_show(error.instance)} is not allowed; use {describe(schema)}"
+
+
+def _show(value: Any) -> str:
+    """A value as the user wrote it (YAML spelling for booleans and null)."""
+    if isinstance(value, (bool, np.bool_)):
+        text = "true" if value else "false"
+    elif value is None:
+        text = "null"
+    else:
+        text = repr(_plain(value))
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def describe(schema: Mapping[str, Any]) -> str:
+    """A short English description of what a (sub)schema allows."""
+    if "x-allowed" in schema:
+        return str(schema["x-allowed"])
+    if "enum" in schema:
+        options = ", ".join("null" if v is None else repr(v) for v in schema["enum"])
+        return f"one of {options}"
+    if "const" in schema:
+        return repr(schema["const"])
+    if "anyOf" in schema or "oneOf" in schema:
+        options = schema.get("anyOf") or schema.get("oneOf")
+        return " or ".join(describe(option) for option in options)
+    types = schema.get("type")
+    if isinstance(types, list):
+        parts = [describe({**schema, "type": t}) for t in types if t != "null"]
+        text = " or ".join(parts)
+        return text + " or null" if "null" in types else text
+    if types == "null":
+        return "null"
+    if types == "boolean":
+        return "true or false"
+    if types in ("integer", "number"):
+        noun = "an integer" if types == "integer" else "a number"
+        return noun + _range_text(schema)
+    if types == "string":
+        return "a string" + (" (a file path)" if schema.get("format") == "path" else "")
+    if types == "array":
+        items = schema.get("items", {})
+        count = ""
+        lo, hi = schema.get("minItems"), schema.get("maxItems")
+        if lo is not None and lo == hi:
+            count = f"{lo} "
+        elif lo:
+            count = f"at least {lo} "
+        unique = ", no repeats" if schema.get("uniqueItems") else ""
+        inner = describe(items) if items else "values"
+        return f"a list of {count}values, each {inner}{unique}"
+    if types == "object":
+        props = schema.get("properties")
+        if props:
+            return f"a mapping with keys {', '.join(sorted(props))}"
+        return "a mapping"
+    return "a valid value"
+
+
+def _range_text(schema: Mapping[str, Any]) -> str:
+    lo, hi = schema.get("minimum"), schema.get("maximum")
+    xlo, xhi = schema.get("exclusiveMinimum"), schema.get("exclusiveMaximum")
+    if lo is not None and hi is not None:
+        return f" from {lo} to {hi}"
+    parts = []
+    if lo is not None:
+        parts.append(f">= {lo}")
+    if xlo is not None:
+        parts.append(f"> {xlo}")
+    if hi is not None:
+        parts.append(f"<= {hi}")
+    if xhi is not None:
+        parts.append(f"< {xhi}")
+    return " " + " and ".join(parts) if parts else ""
+
+
+# ----------------------------------------------------------------------------------------------
+# The Python layer: types, ranges and consistency
+# ----------------------------------------------------------------------------------------------
+
+TOP_LEVEL_KEYS = (
+    "n_trials",
+    "block_size",
+    "seed_root",
+    "preset",
+    "physics_overrides",
+    "wave_phases",
+    "rotor_table",
+    "environment",
+    "run",
+    "threads",
+    "analysis",
+)
+ANALYSIS_KEYS = ("bands", "distributions", "steady", "kd_sweep")
+
+
+def _fail(name: str, value: Any, allowed: str) -> FowtInputError:
+    return FowtInputError(f"config: {name}: {_show(value)} is not allowed; {allowed}")
+
+
+def _int(name: str, value: Any, lo: int, hi: int | None = None) -> int:
+    ok = not isinstance(value, bool) and (
+        isinstance(value, (int, np.integer)) or (isinstance(value, float) and value.is_integer())
+    )
+    if not ok or value < lo or (hi is not None and value > hi):
+        span = f"from {lo} to {hi}" if hi is not None else f">= {lo}"
+        raise _fail(name, value, f"use an integer {span}")
+    return int(value)
+
+
+def _number(name: str, value: Any, *, lo: float | None = None, lo_open: bool = False, hi: float | None = None) -> float:
+    ok = not isinstance(value, bool) and isinstance(value, (int, float, np.integer, np.floating)) and math.isfinite(value)
+    if ok and lo is not None:
+        ok = value > lo if lo_open else value >= lo
+    if ok and hi is not None:
+        ok = value <= hi
+    if not ok:
+        bounds = []
+        if lo is not None:
+            bounds.append(f"> {lo:g}" if lo_open else f">= {lo:g}")
+        if hi is not None:
+            bounds.append(f"<= {hi:g}")
+        span = " " + " and ".join(bounds) if bounds else ""
+        raise _fail(name, value, f"use a finite number{span}")
+    return float(value)
+
+
+def _mapping(name: str, value: Any, keys: Sequence[str]) -> Mapping[str, Any]:
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise _fail(name, value, f"use a mapping with keys {', '.join(sorted(keys))}")
+    unknown = sorted(set(map(str, value)) - set(keys))
+    if unknown:
+        where = "at the top level" if name == "config" else f"in {name}"
+        raise FowtInputError(f"config: unknown key {unknown[0]!r} {where}; allowed: {', '.join(sorted(keys))}")
+    return value
+
+
+def _require(section: Mapping[str, Any], key: str, prefix: str) -> Any:
+    if key not in section:
+        where = f" in {prefix}" if prefix else " at the top level"
+        raise FowtInputError(f"config: missing key {key!r}{where}")
+    return section[key]
+
+
+def _typed_fields(cls: type, values: dict[str, Any], prefix: str) -> dict[str, Any]:
+    """Coerce ``values`` to ``cls``'s field types (int → float where a float is expected), checking types."""
+    hints = typing.get_type_hints(cls)
+    fields = {f.name for f in dataclasses.fields(cls)}
+    out: dict[str, Any] = {}
+    for key, value in values.items():
+        if key not in fields:
+            raise FowtInputError(
+                f"config: unknown key {key!r} in {prefix}; allowed: {', '.join(sorted(fields - {'name'}))}"
+            )
+        out[key] = _coerce(f"{prefix}.{key}", value, hints[key])
+    return out
+
+
+def _coerce(name: str, value: Any, hint: Any) -> Any:
+    origin = typing.get_origin(hint)
+    args = typing.get_args(hint)
+    if origin in (typing.Union, getattr(__import__("types"), "UnionType", None)):
+        if value is None and type(None) in args:
+            return None
+        inner = [a for a in args if a is not type(None)]
+        if len(inner) == 1:
+            try:
+                return _coerce(name, value, inner[0])
+            except FowtInputError as exc:
+                raise FowtInputError(str(exc).replace("; use ", "; use null or ", 1)) from None
+    if origin is typing.Literal:
+        if value not in args:
+            raise _fail(name, value, f"use one of {', '.join(repr(a) for a in args)}")
+        return value
+    if hint is bool:
+        if not isinstance(value, (bool, np.bool_)):
+            raise _fail(name, value, "use true or false")
+        return bool(value)
+    if hint is float:
+        return _number(name, value)
+    if hint is int:
+        return _int(name, value, -(2**63))
+    if hint is str:
+        if not isinstance(value, str):
+            raise _fail(name, value, "use a string")
+        return value
+    if origin is tuple:
+        if not isinstance(value, (list, tuple)):
+            raise _fail(name, value, "use a list of numbers")
+        return tuple(_number(f"{name}[{i}]", v) for i, v in enumerate(value))
+    return value
+
+
+def _build(config: Mapping[str, Any], base_dir: Path, schema: Mapping[str, Any] | None) -> StudyConfig:
+    _mapping("config", config, TOP_LEVEL_KEYS)
+    n_trials = _int("n_trials", _require(config, "n_trials", ""), 1, MAX_TRIALS)
+    block_size = _int("block_size", _require(config, "block_size", ""), 1, MAX_TRIALS)
+    seed_root = _int("seed_root", _require(config, "seed_root", ""), 0, 2**128 - 1)
+    preset_name = _require(config, "preset", "")
+    if preset_name not in ("paper", "corrected"):
+        raise _fail("preset", preset_name, "use one of 'paper', 'corrected'")
+    overrides = dict(_mapping("physics_overrides", config.get("physics_overrides"), _physics_override_keys()))
+    typed_overrides = _typed_fields(Physics, overrides, "physics_overrides") if overrides else {}
+    if "wave_components" in typed_overrides:
+        typed_overrides["wave_components"] = _int("physics_overrides.wave_components", overrides["wave_components"], 2, 20000)
+    physics = _wrap("physics_overrides", lambda: preset(preset_name, **typed_overrides))
+
+    wave_phases = config.get("wave_phases", "seedsequence")
+    if wave_phases not in WAVE_PHASES:
+        raise _fail("wave_phases", wave_phases, f"use one of {', '.join(repr(p) for p in WAVE_PHASES)}")
+
+    rotor = _rotor_source(config.get("rotor_table"), base_dir)
+
+    env_values = dict(_mapping("environment", _require(config, "environment", ""), _fields(Environment)))
+    env_typed = _typed_fields(Environment, env_values, "environment")
+    for key, options in (("wind_model", WIND_MODELS), ("turbulence_class", TURBULENCE_CLASSES)):
+        if key in env_typed and env_typed[key] not in options:
+            raise _fail(f"environment.{key}", env_typed[key], f"use one of {', '.join(repr(o) for o in options)}")
+    for key in ("mean_wind_mps", "hub_height_m"):
+        if key in env_typed:
+            _number(f"environment.{key}", env_typed[key], lo=0.0, lo_open=True)
+    if env_typed.get("wave_reference_wind_mps") is not None:
+        _number("environment.wave_reference_wind_mps", env_typed["wave_reference_wind_mps"], lo=0.0, lo_open=True)
+    environment = _wrap("environment", lambda: Environment(**env_typed))
+
+    run = _run_settings(_require(config, "run", ""))
+
+    threads = _int("threads", config.get("threads", 1), 1, 1024)
+
+    analysis = _mapping("analysis", _require(config, "analysis", ""), ANALYSIS_KEYS)
+    bands = _bands(_mapping("analysis.bands", _require(analysis, "bands", "analysis"), ("percentiles",)))
+    distributions = _distributions(
+        _mapping("analysis.distributions", _require(analysis, "distributions", "analysis"), ("bins", "stride")), run
+    )
+    steady = _steady(_mapping("analysis.steady", _require(analysis, "steady", "analysis"), ("duration_s", "window_s")), run)
+    kd = _kd_sweep(
+        _mapping(
+            "analysis.kd_sweep",
+            _require(analysis, "kd_sweep", "analysis"),
+            ("kd_min", "kd_max", "kd_count", "duration_s"),
+        ),
+        run,
+    )
+    return StudyConfig(
+        n_trials=n_trials,
+        block_size=block_size,
+        seed_root=seed_root,
+        physics=physics,
+        physics_overrides=typed_overrides,
+        environment=environment,
+        run=run,
+        wave_phases=wave_phases,
+        rotor=rotor,
+        threads=threads,
+        bands=bands,
+        distributions=distributions,
+        steady=steady,
+        kd_sweep=kd,
+    )
+
+
+def _fields(cls: type) -> tuple[str, ...]:
+    return tuple(f.name for f in dataclasses.fields(cls))
+
+
+def _physics_override_keys() -> tuple[str, ...]:
+    return tuple(name for name in _fields(Physics) if name != "name")
+
+
+def _wrap(section: str, build: typing.Callable[[], Any]) -> Any:
+    """Build a dataclass; its own one-line error gets the config section in front."""
+    try:
+        return build()
+    except FowtInputError as exc:
+        message = str(exc)
+        if message.startswith("config:"):
+            raise
+        raise FowtInputError(f"config: {section}: {message}") from None
+
+
+def _run_settings(section: Any) -> RunSettings:
+    values = dict(_mapping("run", section, _fields(RunSettings)))
+    for key in _fields(RunSettings):
+        _require(values, key, "run")
+    duration = _number("run.duration_s", values["duration_s"], lo=0.0, lo_open=True)
+    spin_up = _number("run.spin_up_s", values["spin_up_s"], lo=0.0)
+    dt = _number("run.dt_s", values["dt_s"], lo=0.0, lo_open=True)
+    output_dt = _number("run.output_dt_s", values["output_dt_s"], lo=0.0, lo_open=True)
+    if spin_up >= duration:
+        raise _fail("run.spin_up_s", values["spin_up_s"], f"it must be shorter than run.duration_s ({duration:g} s)")
+    if output_dt < dt:
+        raise _fail("run.output_dt_s", values["output_dt_s"], f"it must be at least run.dt_s ({dt:g} s)")
+    if output_dt > duration - spin_up:
+        raise _fail(
+            "run.output_dt_s", values["output_dt_s"],
+            f"it must be at most the kept time run.duration_s - run.spin_up_s ({duration - spin_up:g} s)",
+        )
+    for key, value in (("duration_s", duration), ("spin_up_s", spin_up), ("output_dt_s", output_dt)):
+        steps = value / dt
+        if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+            raise _fail(f"run.{key}", values[key], f"it must be a whole number of steps of run.dt_s ({dt:g} s)")
+    kept = round((duration - spin_up) / dt)
+    stride = round(output_dt / dt)
+    if kept % stride:
+        raise _fail(
+            "run.output_dt_s", values["output_dt_s"],
+            f"the kept time run.duration_s - run.spin_up_s ({duration - spin_up:g} s) must be a whole number of output steps",
+        )
+    return _wrap("run", lambda: RunSettings(duration_s=duration, spin_up_s=spin_up, dt_s=dt, output_dt_s=output_dt))
+
+
+def _rotor_source(value: Any, base_dir: Path) -> RotorSource:
+    if value is None or value == BUNDLED:
+        source = RotorSource(path=None, sha256="")
+        return dataclasses.replace(source, sha256=file_sha256(source.file()))
+    if not isinstance(value, str) or not value.strip():
+        raise _fail("rotor_table", value, "use null (the bundled ROSCO table) or the path of a .txt or .nc rotor table")
+    path = Path(value)
+    if path.suffix.lower() not in (".txt", ".nc"):
+        raise _fail("rotor_table", value, "use a .txt (ROSCO Cp_Ct_Cq text) or .nc (netCDF, AeroDyn layout) file")
+    full = path if path.is_absolute() else base_dir / path
+    if not full.is_file():
+        raise _fail("rotor_table", value, f"the file does not exist (looked in {full.parent}); give an existing rotor table or null")
+    return RotorSource(path=path, sha256=file_sha256(full))
+
+
+def _bands(section: Mapping[str, Any]) -> BandsSettings:
+    values = _require(section, "percentiles", "analysis.bands")
+    if not isinstance(values, (list, tuple)) or not values:
+        raise _fail("analysis.bands.percentiles", values, "use a non-empty list of numbers from 0 to 100")
+    percentiles = tuple(_number(f"analysis.bands.percentiles[{i}]", v, lo=0.0, hi=100.0) for i, v in enumerate(values))
+    if len(set(percentiles)) != len(percentiles):
+        raise _fail("analysis.bands.percentiles", list(values), "use each percentile once")
+    return BandsSettings(percentiles=percentiles)
+
+
+def _distributions(section: Mapping[str, Any], run: RunSettings) -> DistributionSettings:
+    bins = _int("analysis.distributions.bins", _require(section, "bins", "analysis.distributions"), 1, 100_000)
+    stride = _int("analysis.distributions.stride", _require(section, "stride", "analysis.distributions"), 1)
+    if stride > run.n_outputs:
+        raise _fail(
+            "analysis.distributions.stride", stride,
+            f"use at most the number of output samples per trial ({run.n_outputs})",
+        )
+    return DistributionSettings(bins=bins, stride=stride)
+
+
+def _steady(section: Mapping[str, Any], run: RunSettings) -> SteadySettings:
+    prefix = "analysis.steady"
+    duration = _number(f"{prefix}.duration_s", _require(section, "duration_s", prefix), lo=0.0, lo_open=True)
+    window = _number(f"{prefix}.window_s", _require(section, "window_s", prefix), lo=0.0, lo_open=True)
+    if window > duration:
+        raise _fail(f"{prefix}.window_s", section["window_s"], f"it must be at most {prefix}.duration_s ({duration:g} s)")
+    for unit, step in (("run.dt_s", run.dt_s), ("run.output_dt_s", run.output_dt_s)):
+        steps = duration / step
+        if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+            raise _fail(f"{prefix}.duration_s", section["duration_s"], f"it must be a whole number of steps of {unit} ({step:g} s)")
+    _wrap(prefix, lambda: RunSettings(duration_s=duration, spin_up_s=0.0, dt_s=run.dt_s, output_dt_s=run.output_dt_s))
+    return SteadySettings(duration_s=duration, window_s=window)
+
+
+def _kd_sweep(section: Mapping[str, Any], run: RunSettings) -> KdSweepSettings:
+    prefix = "analysis.kd_sweep"
+    kd_min = _number(f"{prefix}.kd_min", _require(section, "kd_min", prefix), lo=0.0)
+    kd_max = _number(f"{prefix}.kd_max", _require(section, "kd_max", prefix), lo=0.0)
+    count = _int(f"{prefix}.kd_count", _require(section, "kd_count", prefix), 1, 10_000)
+    duration = _number(f"{prefix}.duration_s", _require(section, "duration_s", prefix), lo=0.0, lo_open=True)
+    if kd_max < kd_min or (count > 1 and kd_max == kd_min):
+        raise _fail(f"{prefix}.kd_max", section["kd_max"], f"it must be greater than {prefix}.kd_min ({kd_min:g})")
+    steps = duration / run.dt_s
+    if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
+        raise _fail(f"{prefix}.duration_s", section["duration_s"], f"it must be a whole number of steps of run.dt_s ({run.dt_s:g} s)")
+    return KdSweepSettings(kd_min=kd_min, kd_max=kd_max, kd_count=count, duration_s=duration)
+
+
+# ----------------------------------------------------------------------------------------------
+# Merging config files (what Snakemake does with --configfile / --config)
+# ----------------------------------------------------------------------------------------------
+
+
+def merge_config(base: Mapping[str, Any], update: Mapping[str, Any]) -> dict[str, Any]:
+    """Recursive merge of mappings (later values win; lists are replaced), like Snakemake's."""
+    out = dict(base)
+    for key, value in update.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = merge_config(out[key], value)
+        else:
+            out[key] = value
+    return out

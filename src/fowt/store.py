@@ -1,0 +1,465 @@
+"""Zarr v3 stores of the pipeline: atomic block writes, the ensemble over all blocks, opening results.
+
+Layout of a results folder (see docs/pipeline.md for the whole map)::
+
+    results/blocks/<simhash>/trials-0000000-0000250.zarr   one simulation block (trials 0..249)
+    results/ensemble.zarr                                   every trial, one chunk per block
+    results/bands.zarr, distributions.zarr, ...             analysis products
+
+Every store is Zarr v3 with consolidated metadata (so it opens over plain HTTP, where a folder
+cannot be listed), CF ``units``/``long_name`` on every variable, and float32 on disk for the
+trajectories (Blosc/zstd, byte shuffle). A block has one chunk: all its trials × all times.
+
+Writes are atomic: a store is written to ``<name>.tmp-<pid>`` beside its final path and renamed
+into place with :func:`os.replace` only once complete, so a reader (or a restarted pipeline)
+sees either the whole store or none of it. Leftovers of killed writers are removed by the next
+writer of the same path.
+
+The ensemble store reuses the blocks' encoded chunks: a full block's single chunk file *is*
+chunk k of the ensemble array (same chunk shape, same codecs), so it is hard-linked (copied when
+links are impossible) rather than decoded and re-encoded. A short last block (fewer than
+``block_size`` trials) is re-encoded into the ensemble's edge chunk.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import shutil
+import warnings
+from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from .errors import FowtInputError
+
+ENSEMBLE_STORE = "ensemble.zarr"
+BLOCKS_DIR = "blocks"
+BLOCK_NAME = "trials-{start:07d}-{stop:07d}.zarr"
+TRIAL_DIM = "trial"
+TIME_DIM = "time"
+SEED_COORDS = ("wind_seed", "wave_seed")
+ON_DISK_DTYPE = "float32"
+
+
+def _compressors() -> list[Any]:
+    from zarr.codecs import BloscCodec
+
+    return [BloscCodec(cname="zstd", clevel=5, shuffle="shuffle")]
+
+
+@contextlib.contextmanager
+def _quiet() -> Iterator[None]:
+    """Silence zarr's note that consolidated metadata is not (yet) in the v3 spec."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*[Cc]onsolidated metadata.*")
+        yield
+
+
+# ----------------------------------------------------------------------------------------------
+# Paths
+# ----------------------------------------------------------------------------------------------
+
+
+def block_name(start: int, stop: int) -> str:
+    return BLOCK_NAME.format(start=start, stop=stop)
+
+
+def block_path(results: str | os.PathLike, simulation_hash: str, start: int, stop: int) -> Path:
+    """``<results>/blocks/<simhash>/trials-<start>-<stop>.zarr`` (stop exclusive)."""
+    return Path(results) / BLOCKS_DIR / simulation_hash / block_name(start, stop)
+
+
+# ----------------------------------------------------------------------------------------------
+# Atomic writes
+# ----------------------------------------------------------------------------------------------
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_stale_temporaries(path: str | os.PathLike) -> list[Path]:
+    """Delete ``<path>.tmp-<pid>`` leftovers of writers that are no longer running."""
+    path = Path(path)
+    removed = []
+    if not path.parent.is_dir():
+        return removed
+    for candidate in path.parent.glob(f"{path.name}.tmp-*"):
+        suffix = candidate.name.rsplit(".tmp-", 1)[-1]
+        pid = int(suffix) if suffix.isdigit() else -1
+        if pid == os.getpid() or pid < 0 or not _pid_alive(pid):
+            _remove(candidate)
+            removed.append(candidate)
+    return removed
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path, ignore_errors=True)
+    elif path.exists() or path.is_symlink():
+        path.unlink()
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
+    """Yield a temporary sibling of ``path`` to write; move it onto ``path`` if the body succeeds.
+
+    The temporary is ``<path>.tmp-<pid>``; on an exception it is deleted and ``path`` is left as
+    it was. A complete store replaces an existing one (the old one is removed afterwards).
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    remove_stale_temporaries(path)
+    tmp = path.with_name(f"{path.name}.tmp-{os.getpid()}")
+    _remove(tmp)
+    try:
+        yield tmp
+    except BaseException:
+        _remove(tmp)
+        raise
+    if path.exists() and path.is_dir() and any(path.iterdir()):
+        # rename(2) cannot replace a non-empty directory: move the old one aside first.
+        old = path.with_name(f"{path.name}.old-{os.getpid()}")
+        _remove(old)
+        os.replace(path, old)
+        os.replace(tmp, path)
+        _remove(old)
+    else:
+        if path.exists() and path.is_dir():
+            path.rmdir()
+        os.replace(tmp, path)
+    _fsync_dir(path.parent)
+
+
+def _fsync_dir(directory: Path) -> None:
+    with contextlib.suppress(OSError):
+        fd = os.open(directory, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+
+
+def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
+    return path
+
+
+# ----------------------------------------------------------------------------------------------
+# Writing stores
+# ----------------------------------------------------------------------------------------------
+
+
+def _check_cf(ds: xr.Dataset) -> None:
+    for name, var in ds.variables.items():
+        if name == TRIAL_DIM:
+            var.attrs.setdefault("long_name", "trial number")
+            var.attrs.setdefault("units", "1")
+        if "long_name" not in var.attrs:
+            raise FowtInputError(f"dataset: variable {name!r} has no long_name attribute; every variable needs CF units and long_name")
+        if "units" not in var.attrs and np.issubdtype(var.dtype, np.floating):
+            raise FowtInputError(f"dataset: variable {name!r} has no units attribute; every variable needs CF units and long_name")
+        if "units" not in var.attrs:
+            var.attrs["units"] = "1"
+
+
+def _json_attrs(attrs: Mapping[str, Any]) -> dict[str, Any]:
+    """Attributes as JSON-representable values (Zarr v3 attributes are JSON)."""
+    out: dict[str, Any] = {}
+    for key, value in attrs.items():
+        if isinstance(value, np.generic):
+            value = value.item()
+        elif isinstance(value, np.ndarray):
+            value = value.tolist()
+        elif isinstance(value, tuple):
+            value = list(value)
+        elif isinstance(value, Path):
+            value = str(value)
+        elif isinstance(value, Mapping):
+            value = json.dumps(value, sort_keys=True)
+        out[str(key)] = value
+    return out
+
+
+def prepare_block(ds: xr.Dataset, attrs: Mapping[str, Any] | None = None) -> tuple[xr.Dataset, dict[str, Any]]:
+    """The dataset to store for a block (seeds as coordinates, CF checked) and its Zarr encoding."""
+    ds = ds.copy()
+    seeds = [name for name in SEED_COORDS if name in ds.data_vars]
+    if seeds:
+        ds = ds.set_coords(seeds)
+    for name in SEED_COORDS:
+        if name in ds.coords:
+            ds[name].attrs.setdefault("units", "1")
+    ds.attrs = _json_attrs({**ds.attrs, **(attrs or {})})
+    _check_cf(ds)
+    n_trials = int(ds.sizes[TRIAL_DIM])
+    n_time = int(ds.sizes[TIME_DIM])
+    encoding: dict[str, Any] = {}
+    for name, var in ds.data_vars.items():
+        if var.dims == (TRIAL_DIM, TIME_DIM):
+            encoding[name] = {
+                "dtype": ON_DISK_DTYPE,
+                "chunks": (max(1, n_trials), max(1, n_time)),
+                "compressors": _compressors(),
+            }
+    return ds, encoding
+
+
+def write_block(ds: xr.Dataset, path: str | os.PathLike, attrs: Mapping[str, Any] | None = None) -> Path:
+    """Write one simulation block atomically: float32 trajectories, one chunk, consolidated."""
+    if TRIAL_DIM not in ds.dims or TIME_DIM not in ds.dims:
+        raise FowtInputError(f"block: dataset needs dims ({TRIAL_DIM}, {TIME_DIM}); it has {tuple(ds.dims)}")
+    prepared, encoding = prepare_block(ds, attrs)
+    path = Path(path)
+    with atomic_path(path) as tmp, _quiet():
+        prepared.to_zarr(tmp, mode="w-", zarr_format=3, consolidated=True, encoding=encoding)
+    return path
+
+
+def write_dataset(ds: xr.Dataset, path: str | os.PathLike, attrs: Mapping[str, Any] | None = None) -> Path:
+    """Write an analysis product atomically (Zarr v3, compressed, consolidated); dtypes are kept."""
+    ds = ds.copy()
+    ds.attrs = _json_attrs({**ds.attrs, **(attrs or {})})
+    for var in ds.variables.values():
+        var.attrs.update(_json_attrs(var.attrs))
+        var.encoding.pop("chunks", None)
+        var.encoding.pop("preferred_chunks", None)
+    encoding = {
+        name: {"compressors": _compressors()}
+        for name, var in ds.variables.items()
+        if np.issubdtype(var.dtype, np.number) and var.ndim > 0
+    }
+    path = Path(path)
+    with atomic_path(path) as tmp, _quiet():
+        ds.to_zarr(tmp, mode="w-", zarr_format=3, consolidated=True, encoding=encoding)
+    return path
+
+
+# ----------------------------------------------------------------------------------------------
+# The ensemble
+# ----------------------------------------------------------------------------------------------
+
+
+def _link_or_copy(source: Path, target: Path) -> bool:
+    """Hard-link ``source`` to ``target`` (True), or copy it when links are not possible (False)."""
+    target.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        os.link(source, target)
+        return True
+    except OSError:
+        shutil.copyfile(source, target)
+        return False
+
+
+def build_ensemble(
+    blocks: Sequence[str | os.PathLike],
+    output: str | os.PathLike,
+    *,
+    seeds: Mapping[str, np.ndarray] | None = None,
+    attrs: Mapping[str, Any] | None = None,
+) -> Path:
+    """One store over all ``blocks`` (in trial order), chunked one block per chunk, written atomically.
+
+    ``seeds`` (columns ``trial``, ``wind_seed``, ``wave_seed``, e.g. the seeds stage's table) are
+    checked against the seeds each block recorded. Returns the output path.
+    """
+    import zarr
+
+    if not blocks:
+        raise FowtInputError("ensemble: no blocks given; give at least one simulation block")
+    for path in blocks:  # leftovers of writers killed before these blocks were (re)made
+        remove_stale_temporaries(path)
+    with _quiet():
+        opened = [(Path(p), xr.open_zarr(p, consolidated=True, chunks=None)) for p in blocks]
+    opened.sort(key=lambda item: int(item[1][TRIAL_DIM].values[0]) if item[1].sizes[TRIAL_DIM] else 0)
+    first_path, first = opened[0]
+    names = [str(n) for n, v in first.data_vars.items() if v.dims == (TRIAL_DIM, TIME_DIM)]
+    time = first[TIME_DIM]
+    block_size = int(first.sizes[TRIAL_DIM])
+    trials_parts = []
+    for index, (path, ds) in enumerate(opened):
+        if [str(n) for n, v in ds.data_vars.items() if v.dims == (TRIAL_DIM, TIME_DIM)] != names:
+            raise FowtInputError(f"ensemble: block {path} has different variables from {first_path}")
+        if not np.array_equal(ds[TIME_DIM].values, time.values):
+            raise FowtInputError(f"ensemble: block {path} has a different time axis from {first_path}")
+        if ds.attrs.get("config_hash") != first.attrs.get("config_hash"):
+            raise FowtInputError(
+                f"ensemble: block {path} has config_hash {ds.attrs.get('config_hash')!r}, "
+                f"not {first.attrs.get('config_hash')!r}; all blocks must come from one simulation"
+            )
+        n = int(ds.sizes[TRIAL_DIM])
+        if n > block_size or (n < block_size and index != len(opened) - 1):
+            raise FowtInputError(
+                f"ensemble: block {path} has {n} trials; every block but the last must have {block_size}"
+            )
+        trials_parts.append(ds[TRIAL_DIM].values)
+    trials = np.concatenate(trials_parts).astype(np.int64)
+    if np.any(np.diff(trials) <= 0):
+        raise FowtInputError("ensemble: the blocks' trials overlap or are out of order; each trial must appear once")
+
+    seed_values = {
+        name: np.concatenate([ds[name].values for _, ds in opened]).astype(np.uint64)
+        for name in SEED_COORDS
+        if all(name in ds.coords for _, ds in opened)
+    }
+    if seeds is not None:
+        table_trials = np.asarray(seeds["trial"], dtype=np.int64)
+        index = {int(t): i for i, t in enumerate(table_trials)}
+        missing = [int(t) for t in trials if int(t) not in index]
+        if missing:
+            raise FowtInputError(f"ensemble: trial {missing[0]} is not in the seeds table; the table must cover every trial")
+        rows = np.array([index[int(t)] for t in trials], dtype=np.int64)
+        for name in SEED_COORDS:
+            table = np.asarray(seeds[name], dtype=np.uint64)[rows]
+            if name in seed_values and not np.array_equal(seed_values[name], table):
+                bad = int(trials[np.argmax(seed_values[name] != table)])
+                raise FowtInputError(
+                    f"ensemble: trial {bad}'s {name} in its block differs from the seeds table; "
+                    "the blocks and the table must come from the same seed_root"
+                )
+            seed_values[name] = table
+
+    scaffold = xr.Dataset(
+        coords={TRIAL_DIM: (TRIAL_DIM, trials, dict(first[TRIAL_DIM].attrs)), TIME_DIM: time.variable},
+        attrs=_json_attrs(
+            {
+                **{k: v for k, v in first.attrs.items() if k not in ("block_start", "block_stop")},
+                "n_trials": int(trials.size),
+                "block_size": block_size,
+                "n_blocks": len(opened),
+                "blocks": [path.name for path, _ in opened],
+                **(attrs or {}),
+            }
+        ),
+    )
+    for name, values in seed_values.items():
+        scaffold = scaffold.assign_coords({name: (TRIAL_DIM, values, dict(first[name].attrs) if name in first.coords else {})})
+    for name in scaffold.variables:
+        scaffold[name].encoding = {}
+
+    output = Path(output)
+    n_time = int(time.size)
+    linked = copied = reencoded = 0
+    with atomic_path(output) as tmp, _quiet():
+        scaffold.to_zarr(tmp, mode="w-", zarr_format=3, consolidated=False)
+        root = zarr.open_group(tmp, mode="r+", zarr_format=3)
+        for name in names:
+            template = zarr.open_array(first_path / name, mode="r", zarr_format=3)
+            target = root.create_array(
+                name,
+                shape=(int(trials.size), n_time),
+                chunks=(block_size, n_time),
+                dtype=template.dtype,
+                compressors=template.compressors,
+                filters=template.filters,
+                serializer=template.serializer,
+                fill_value=template.metadata.fill_value,
+                attributes=dict(template.attrs),
+                dimension_names=(TRIAL_DIM, TIME_DIM),
+            )
+            start = 0
+            for k, (path, ds) in enumerate(opened):
+                n = int(ds.sizes[TRIAL_DIM])
+                source = zarr.open_array(path / name, mode="r", zarr_format=3)
+                same_encoding = (
+                    n == block_size
+                    and source.metadata.chunk_grid == target.metadata.chunk_grid
+                    and source.metadata.codecs == target.metadata.codecs
+                    and source.metadata.data_type == target.metadata.data_type
+                    and _same_fill(source.metadata.fill_value, target.metadata.fill_value)
+                    and source.metadata.chunk_key_encoding == target.metadata.chunk_key_encoding
+                )
+                if same_encoding:
+                    chunk = path / name / source.metadata.encode_chunk_key((0, 0))
+                    if chunk.is_file():
+                        dest = tmp / name / target.metadata.encode_chunk_key((k, 0))
+                        if _link_or_copy(chunk, dest):
+                            linked += 1
+                        else:
+                            copied += 1
+                    # a missing chunk file is an all-fill chunk: nothing to store
+                else:
+                    target[start : start + n, :] = source[...]
+                    reencoded += 1
+                start += n
+        zarr.consolidate_metadata(tmp, zarr_format=3)
+        # Read back every variable's metadata and the seeds, so a broken store never gets its name.
+        check = xr.open_zarr(tmp, consolidated=True, chunks=None)
+        if set(names) - set(check.data_vars) or check.sizes[TRIAL_DIM] != trials.size:
+            raise FowtInputError(f"ensemble: the assembled store at {tmp} is incomplete")
+    return output
+
+
+def _same_fill(a: Any, b: Any) -> bool:
+    try:
+        return bool(np.array_equal(np.asarray(a), np.asarray(b), equal_nan=True))
+    except TypeError:
+        return bool(np.array_equal(np.asarray(a), np.asarray(b)))
+
+
+# ----------------------------------------------------------------------------------------------
+# Opening results (local folders or http(s) URLs)
+# ----------------------------------------------------------------------------------------------
+
+
+def _is_url(location: str) -> bool:
+    return "://" in location
+
+
+def product_location(results: str | os.PathLike, store_name: str) -> str:
+    """The store ``store_name`` inside ``results`` (a folder or URL), or ``results`` itself if it is a ``.zarr``."""
+    text = os.fspath(results)
+    stripped = text.rstrip("/")
+    if stripped.endswith(".zarr"):
+        return stripped
+    if _is_url(text):
+        return f"{stripped}/{store_name}"
+    return str(Path(text) / store_name)
+
+
+def open_store(location: str | os.PathLike, *, storage_options: Mapping[str, Any] | None = None, **kwargs: Any) -> xr.Dataset:
+    """Open one of fowt's Zarr stores (a path or an http(s)/fsspec URL) with consolidated metadata."""
+    location = os.fspath(location)
+    kwargs.setdefault("chunks", None)
+    if not _is_url(location) and not Path(location).exists():
+        raise FowtInputError(f"results: {location} does not exist; run the pipeline first (snakemake -c2)")
+    options = dict(storage_options or {})
+    try:
+        with _quiet():
+            return xr.open_zarr(
+                location,
+                consolidated=True,
+                zarr_format=3,
+                storage_options=options or None,
+                **kwargs,
+            )
+    except (FileNotFoundError, KeyError) as exc:
+        raise FowtInputError(f"results: no Zarr store at {location} ({type(exc).__name__}: {exc})") from None
+
+
+def open_ensemble(results: str | os.PathLike, **kwargs: Any) -> xr.Dataset:
+    """The ensemble of a results folder (or its URL): every trial, dims ``(trial, time)``.
+
+    ``results`` is the folder (``results``), its URL (``http://host/results``) or the store
+    itself (``…/ensemble.zarr``). Variables are loaded lazily; pass ``chunks={}`` for dask arrays
+    chunked like the store (one chunk per simulation block), ``storage_options`` for fsspec.
+    """
+    return open_store(product_location(results, ENSEMBLE_STORE), **kwargs)
+
+
+def open_product(results: str | os.PathLike, name: str, **kwargs: Any) -> xr.Dataset:
+    """An analysis product (``bands``, ``distributions``, ``steady``, ``kd_sweep``) of a results folder or URL."""
+    return open_store(product_location(results, f"{name}.zarr"), **kwargs)

@@ -1,0 +1,213 @@
+"""fowt.store: atomic Zarr v3 block writes, the ensemble over blocks, opening results."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import xarray as xr
+import zarr
+
+from fowt import store
+from fowt.errors import FowtInputError
+from fowt.outputs import VARIABLES
+from fowt.seeds import seed_table
+
+N_TIME = 11
+
+
+def fake_block(start: int, stop: int, root: int = 3, n_time: int = N_TIME) -> xr.Dataset:
+    """A block shaped like fowt.simulate.simulate_trials' output (values from the trial ids)."""
+    trials = np.arange(start, stop, dtype=np.int64)
+    table = seed_table(root, trials)
+    time = np.arange(n_time) * 0.5
+    data = {}
+    for j, (name, (units, long_name)) in enumerate(VARIABLES.items()):
+        values = np.sin(trials[:, None] * 0.37 + time[None, :] * (j + 1)) * (j + 1) + 1e-9 * trials[:, None]
+        data[name] = (("trial", "time"), values, {"units": units, "long_name": long_name})
+    ds = xr.Dataset(
+        data,
+        coords={
+            "trial": ("trial", trials, {"long_name": "trial number"}),
+            "time": ("time", time, {"units": "s", "long_name": "time since the end of the spin-up"}),
+        },
+        attrs={"fowt_version": "0.1.0", "physics_preset": "paper", "seed_root": root, "rotor_table": "bundled"},
+    )
+    ds["wind_seed"] = ("trial", table["wind_seed"], {"long_name": "seed of the trial's wind stream"})
+    ds["wave_seed"] = ("trial", table["wave_seed"], {"long_name": "seed of the trial's wave stream"})
+    return ds
+
+
+def write_blocks(results, ranges, simhash="h" * 16, **kwargs):
+    paths = []
+    for start, stop in ranges:
+        path = store.block_path(results, simhash, start, stop)
+        store.write_block(fake_block(start, stop, **kwargs), path, attrs={"config_hash": simhash})
+        paths.append(path)
+    return paths
+
+
+# ----------------------------------------------------------------------------------------------
+# Blocks
+# ----------------------------------------------------------------------------------------------
+
+
+def test_block_paths_name_the_trial_range(tmp_path):
+    path = store.block_path(tmp_path, "abc", 250, 500)
+    assert path == tmp_path / "blocks" / "abc" / "trials-0000250-0000500.zarr"
+    assert store.block_path(tmp_path, "abc", 4, 5) != store.block_path(tmp_path, "abc", 4, 6)
+
+
+def test_block_is_zarr3_float32_one_chunk_consolidated_with_cf_attrs(tmp_path):
+    (path,) = write_blocks(tmp_path, [(0, 3)])
+    root = json.loads((path / "zarr.json").read_text())
+    assert root["zarr_format"] == 3
+    assert "consolidated_metadata" in root
+    ds = xr.open_zarr(path)
+    for name in VARIABLES:
+        assert ds[name].dtype == np.float32
+        assert ds[name].encoding["chunks"] == (3, N_TIME)
+        assert ds[name].attrs["units"] and ds[name].attrs["long_name"]
+    for name, var in ds.variables.items():
+        assert "long_name" in var.attrs and "units" in var.attrs, name
+    assert {"wind_seed", "wave_seed"} <= set(ds.coords)
+    assert ds.attrs["config_hash"] == "h" * 16
+    expected = fake_block(0, 3)
+    np.testing.assert_array_equal(ds.surge.values, expected.surge.values.astype(np.float32))
+
+
+def test_write_leaves_no_temporary_and_replaces_an_old_store(tmp_path):
+    (path,) = write_blocks(tmp_path, [(0, 2)])
+    assert sorted(p.name for p in path.parent.iterdir()) == [path.name]
+    store.write_block(fake_block(0, 2, root=9), path, attrs={"config_hash": "x"})
+    assert xr.open_zarr(path).attrs["seed_root"] == 9
+    assert sorted(p.name for p in path.parent.iterdir()) == [path.name]
+
+
+def test_interrupted_write_leaves_no_store(tmp_path, monkeypatch):
+    path = store.block_path(tmp_path, "h", 0, 2)
+    real = xr.Dataset.to_zarr
+
+    def crash(self, target, *args, **kwargs):
+        real(self.isel(trial=slice(0, 1)), target, *args, **kwargs)  # some files are on disk ...
+        raise KeyboardInterrupt("killed")  # ... when the writer dies
+
+    monkeypatch.setattr(xr.Dataset, "to_zarr", crash)
+    with pytest.raises(KeyboardInterrupt):
+        store.write_block(fake_block(0, 2), path)
+    assert not path.exists()
+    assert list(path.parent.iterdir()) == []
+
+
+def test_stale_temporaries_of_dead_writers_are_removed(tmp_path):
+    path = store.block_path(tmp_path, "h", 0, 2)
+    path.parent.mkdir(parents=True)
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    stale = path.with_name(f"{path.name}.tmp-{dead.pid}")
+    (stale / "surge").mkdir(parents=True)
+    (stale / "zarr.json").write_text("{}")
+    alive = path.with_name(f"{path.name}.tmp-{os.getppid()}")
+    alive.mkdir()
+    store.write_block(fake_block(0, 2), path)
+    assert not stale.exists()
+    assert alive.exists()  # another live process's write is left alone
+
+
+def test_block_without_cf_attributes_is_refused(tmp_path):
+    ds = fake_block(0, 2)
+    del ds.surge.attrs["long_name"]
+    with pytest.raises(FowtInputError, match="surge.*long_name"):
+        store.write_block(ds, tmp_path / "b.zarr")
+
+
+# ----------------------------------------------------------------------------------------------
+# The ensemble
+# ----------------------------------------------------------------------------------------------
+
+
+def test_ensemble_links_full_blocks_and_reencodes_the_short_last_one(tmp_path):
+    paths = write_blocks(tmp_path, [(0, 2), (2, 4), (4, 5)])
+    out = store.build_ensemble(paths[::-1], tmp_path / "ensemble.zarr", seeds=seed_table(3, range(5)))
+    ens = store.open_ensemble(tmp_path)
+    assert ens.sizes == {"trial": 5, "time": N_TIME}
+    np.testing.assert_array_equal(ens.trial.values, np.arange(5))
+    expected = xr.concat([fake_block(0, 2), fake_block(2, 4), fake_block(4, 5)], dim="trial")
+    for name in VARIABLES:
+        np.testing.assert_array_equal(ens[name].values, expected[name].values.astype(np.float32))
+        assert ens[name].encoding["chunks"] == (2, N_TIME)
+        assert ens[name].attrs == {k: v for k, v in xr.open_zarr(paths[0])[name].attrs.items()}
+    np.testing.assert_array_equal(ens.wind_seed.values, seed_table(3, range(5))["wind_seed"])
+    # full blocks' chunk files are the ensemble's chunks (same inode)
+    block_chunk = paths[1] / "surge" / "c" / "0" / "0"
+    assert os.path.samefile(block_chunk, out / "surge" / "c" / "1" / "0")
+    assert not os.path.samefile(paths[2] / "surge" / "c" / "0" / "0", out / "surge" / "c" / "2" / "0")
+    assert ens.attrs["n_trials"] == 5 and ens.attrs["block_size"] == 2
+    assert ens.attrs["blocks"] == [p.name for p in paths]
+    assert "consolidated_metadata" in json.loads((out / "zarr.json").read_text())
+    # plain xarray and plain zarr read it too
+    plain = xr.open_zarr(out)
+    np.testing.assert_array_equal(plain.pitch.values, ens.pitch.values)
+    assert zarr.open_group(out, mode="r")["surge"].shape == (5, N_TIME)
+
+
+def test_ensemble_removes_leftovers_of_killed_block_writers(tmp_path):
+    paths = write_blocks(tmp_path, [(0, 2)])
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    stale = paths[0].with_name(f"{paths[0].name}.tmp-{dead.pid}")
+    stale.mkdir()
+    store.build_ensemble(paths, tmp_path / "ensemble.zarr")
+    assert not stale.exists()
+
+
+def test_ensemble_refuses_mismatched_blocks(tmp_path):
+    a = write_blocks(tmp_path / "a", [(0, 2)])
+    b = write_blocks(tmp_path / "b", [(2, 4)], simhash="g" * 16)
+    with pytest.raises(FowtInputError, match="config_hash"):
+        store.build_ensemble(a + b, tmp_path / "e1.zarr")
+    short_first = write_blocks(tmp_path / "c", [(0, 1), (1, 3)])
+    with pytest.raises(FowtInputError, match="every block but the last"):
+        store.build_ensemble(short_first, tmp_path / "e2.zarr")
+    overlap = write_blocks(tmp_path / "d", [(0, 2), (1, 3)])
+    with pytest.raises(FowtInputError, match="overlap"):
+        store.build_ensemble(overlap, tmp_path / "e3.zarr")
+    other_time = [store.block_path(tmp_path / "e", "h" * 16, 2, 4)]
+    store.write_block(fake_block(2, 4, n_time=N_TIME + 1), other_time[0], attrs={"config_hash": "h" * 16})
+    with pytest.raises(FowtInputError, match="time axis"):
+        store.build_ensemble(a + other_time, tmp_path / "e4.zarr")
+    with pytest.raises(FowtInputError, match="seeds table"):
+        store.build_ensemble(a, tmp_path / "e5.zarr", seeds=seed_table(4, range(2)))
+    assert not any(p.name.startswith("e") and p.suffix == ".zarr" for p in tmp_path.iterdir())
+
+
+# ----------------------------------------------------------------------------------------------
+# Opening results
+# ----------------------------------------------------------------------------------------------
+
+
+def test_open_ensemble_accepts_folder_store_and_pathlike(tmp_path):
+    paths = write_blocks(tmp_path, [(0, 2)])
+    store.build_ensemble(paths, tmp_path / "ensemble.zarr")
+    for where in (tmp_path, str(tmp_path), tmp_path / "ensemble.zarr", f"{tmp_path}/ensemble.zarr/"):
+        assert store.open_ensemble(where).sizes["trial"] == 2
+    assert store.product_location("http://h:1/results/", "ensemble.zarr") == "http://h:1/results/ensemble.zarr"
+    with pytest.raises(FowtInputError, match="does not exist"):
+        store.open_ensemble(tmp_path / "nothing")
+
+
+def test_write_dataset_products(tmp_path):
+    ds = xr.Dataset(
+        {"surge": (("percentile", "time"), np.ones((2, 3)), {"units": "m", "long_name": "surge"})},
+        coords={"percentile": [5.0, 95.0], "time": ("time", [0.0, 0.5, 1.0], {"units": "s", "long_name": "time"})},
+        attrs={"percentiles": [5.0, 95.0]},
+    )
+    store.write_dataset(ds, tmp_path / "bands.zarr", attrs={"product": "bands", "settings": {"a": 1}})
+    back = store.open_product(tmp_path, "bands")
+    assert back.attrs["product"] == "bands" and json.loads(back.attrs["settings"]) == {"a": 1}
+    assert back.surge.dtype == np.float64
+    xr.testing.assert_identical(back.surge.load().drop_attrs(), ds.surge.drop_attrs())

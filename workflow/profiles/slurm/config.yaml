@@ -1,0 +1,43 @@
+# Snakemake profile for SLURM clusters (snakemake-executor-plugin-slurm, `pip install -e ".[cluster]"`).
+#
+#   snakemake --workflow-profile workflow/profiles/slurm \
+#       --default-resources slurm_account=<account> slurm_partition=<partition>
+#
+# Simulation blocks are grouped: `group-components: sim=10` packs 10 blocks (2,500 trials at the
+# default block_size) into one SLURM job, which runs them in parallel on `cpus_per_task` cores.
+# The light stages (seeds, spec, rotor-table copy, catalog) run on the submitting host
+# (`localrules:` in the Snakefile). See docs/pipeline.md, "On a SLURM cluster".
+executor: slurm
+jobs: 50                        # SLURM jobs in the queue at once
+latency-wait: 60                # shared filesystems can be slow to show new files
+retries: 1                      # a block is atomic: re-running a failed one is always safe
+keep-going: true                # one failed block does not stop the others
+printshellcmds: false
+show-failed-logs: true
+rerun-incomplete: true
+
+default-resources:
+  runtime: 30                   # minutes
+  mem_mb: 2000
+  cpus_per_task: 1
+  # slurm_account: <account>     # set these here or with --default-resources
+  # slurm_partition: <partition>
+
+set-threads:
+  simulate_block: 1             # one core per block; parallelism comes from the group
+
+set-resources:
+  simulate_block:
+    mem_mb: 1000                # one 250-trial block of the default study needs ~0.6 GB
+    runtime: 60
+  bands:
+    mem_mb: 4000
+  distributions:
+    mem_mb: 4000
+  kd_sweep:
+    runtime: 60
+
+groups:
+  simulate_block: sim
+group-components:
+  sim: 10

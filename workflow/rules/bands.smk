@@ -1,0 +1,23 @@
+# bands: percentiles across the ensemble at every time (fowt.bands). Re-runs when the ensemble or
+# analysis.bands.percentiles changes.
+
+
+rule bands:
+    input:
+        ensemble=ENSEMBLE,
+    output:
+        store=directory(f"{RESULTS}/bands.zarr"),
+        figure=f"{FIGURES}/bands.png",
+    params:
+        percentiles=" ".join(f"{p:g}" for p in STUDY.bands.percentiles),
+    log:
+        f"{LOGS}/bands.log",
+    benchmark:
+        f"{BENCH}/bands.tsv"
+    resources:
+        mem_mb=2000,
+    conda:
+        ENV
+    shell:
+        "fowt bands --ensemble {input.ensemble} --percentiles {params.percentiles:q}"
+        " --output {output.store} --figure {output.figure} > {log} 2>&1"

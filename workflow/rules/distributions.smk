@@ -1,0 +1,24 @@
+# distributions: pooled-state and per-trial extreme PDFs (fowt.distributions). Re-runs when the
+# ensemble or analysis.distributions (bins, stride) changes.
+
+
+rule distributions:
+    input:
+        ensemble=ENSEMBLE,
+    output:
+        store=directory(f"{RESULTS}/distributions.zarr"),
+        figure=f"{FIGURES}/distributions.png",
+    params:
+        bins=STUDY.distributions.bins,
+        stride=STUDY.distributions.stride,
+    log:
+        f"{LOGS}/distributions.log",
+    benchmark:
+        f"{BENCH}/distributions.tsv"
+    resources:
+        mem_mb=2000,
+    conda:
+        ENV
+    shell:
+        "fowt distributions --ensemble {input.ensemble} --bins {params.bins} --stride {params.stride}"
+        " --output {output.store} --figure {output.figure} > {log} 2>&1"

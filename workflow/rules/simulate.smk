@@ -1,0 +1,70 @@
+# simulate: blocks of trials, each written atomically (fowt.store.write_block).
+#
+# Rerun policy: a block job has no params and reads its settings from two `ancient` inputs whose
+# paths are fixed by the simulation hash (simulation.json) and by the rotor table's content hash.
+# So Snakemake's own triggers cannot re-simulate a block whose simulation is unchanged: renaming
+# the rotor-table file re-copies it and rewrites simulation.json's label, but the blocks stay.
+# A block re-runs only when its output is missing (new hash, new trial range, or an interrupted
+# job: the block's path exists only once it is complete) or when this rule's command changes.
+
+
+rule rotor_table:
+    output:
+        ROTOR_COPY,
+    params:
+        source=str(STUDY.rotor.path) if STUDY.rotor.path is not None else "bundled",
+        sha256=STUDY.rotor.sha256,
+    log:
+        f"{LOGS}/rotor_table.log",
+    benchmark:
+        f"{BENCH}/rotor_table.tsv"
+    conda:
+        ENV
+    shell:
+        "fowt rotor-table --source {params.source:q} --sha256 {params.sha256} --output {output} > {log} 2>&1"
+
+
+rule simulation_spec:
+    output:
+        SIM_SPEC,
+    params:
+        spec=json_param(
+            {
+                "simulation": STUDY.simulation_spec(),
+                "simulation_hash": SIM_HASH,
+                "rotor_table": STUDY.rotor.label,
+            }
+        ),
+    log:
+        f"{LOGS}/simulation_spec/{SIM_HASH}.log",
+    benchmark:
+        f"{BENCH}/simulation_spec/{SIM_HASH}.tsv"
+    conda:
+        ENV
+    shell:
+        "fowt write-json --json {params.spec:q} --output {output} > {log} 2>&1"
+
+
+rule simulate_block:
+    input:
+        spec=ancient(SIM_SPEC),
+        rotor=ancient(ROTOR_COPY),
+    output:
+        directory(f"{SIM_DIR}/trials-{{start}}-{{stop}}.zarr"),
+    log:
+        f"{LOGS}/simulate_block/{SIM_HASH}/trials-{{start}}-{{stop}}.log",
+    benchmark:
+        f"{BENCH}/simulate_block/{SIM_HASH}/trials-{{start}}-{{stop}}.tsv"
+    threads: STUDY.threads
+    resources:
+        mem_mb=lambda wildcards: 500
+        + (int(wildcards.stop) - int(wildcards.start))
+        * (STUDY.run.n_steps * 24 + STUDY.run.n_outputs * 12 * 8 * 3)
+        // 1_000_000,
+        runtime=lambda wildcards: 10 + (int(wildcards.stop) - int(wildcards.start)) * STUDY.run.n_steps // 20_000 // 60,
+    conda:
+        ENV
+    shell:
+        "fowt simulate-block --spec {input.spec} --rotor-table {input.rotor}"
+        " --start {wildcards.start} --stop {wildcards.stop} --threads {threads}"
+        " --output {output} > {log} 2>&1"

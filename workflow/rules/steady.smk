@@ -1,0 +1,23 @@
+# steady: constant-wind, still-water validation runs (fowt.steady). Depends on the physics, the
+# rotor table and analysis.steady (with the study's dt and output step), not on the environment,
+# the seeds or the trial count.
+
+
+rule steady:
+    input:
+        rotor=ancient(ROTOR_COPY),
+    output:
+        store=directory(f"{RESULTS}/steady.zarr"),
+        figure=f"{FIGURES}/steady.png",
+    params:
+        spec=json_param({**STUDY.steady_spec(), "rotor_table_label": STUDY.rotor.label}),
+    log:
+        f"{LOGS}/steady.log",
+    benchmark:
+        f"{BENCH}/steady.tsv"
+    threads: STUDY.threads
+    conda:
+        ENV
+    shell:
+        "fowt steady --spec-json {params.spec:q} --rotor-table {input.rotor} --threads {threads}"
+        " --output {output.store} --figure {output.figure} > {log} 2>&1"

@@ -1,0 +1,140 @@
+$schema: "https://json-schema.org/draft/2020-12/schema"
+$id: "https://github.com/fowt/fowt/workflow/schemas/config.schema.yaml"
+title: fowt study configuration
+description: >
+  The configuration of `snakemake` runs of the fowt pipeline (config/config.yaml and its variants).
+  fowt.config applies this schema and then the consistency checks that a schema cannot express
+  (e.g. the spin-up must be shorter than the run). Every key is listed here; unknown keys are errors.
+type: object
+additionalProperties: false
+required: [n_trials, block_size, seed_root, preset, environment, run, analysis]
+properties:
+  n_trials:
+    description: Number of stochastic trials (trajectories), trials 0 .. n_trials-1.
+    type: integer
+    minimum: 1
+    maximum: 1000000
+  block_size:
+    description: Trials per simulation job and per Zarr chunk along `trial`; block k holds trials k*B .. (k+1)*B-1.
+    type: integer
+    minimum: 1
+    maximum: 1000000
+  seed_root:
+    description: Root of the SeedSequence; trial i's streams depend on (seed_root, i) alone.
+    type: integer
+    minimum: 0
+  preset:
+    description: Physics preset.
+    enum: [paper, corrected]
+  physics_overrides:
+    description: Individual physics settings on top of the preset (see docs/physics.md).
+    type: [object, "null"]
+    additionalProperties: false
+    properties:
+      double_drag: {type: boolean}
+      parallel_drag_sign: {type: boolean}
+      buoyancy_lever_arm: {type: boolean}
+      waves_against_wind: {type: boolean}
+      wave_vertical_sign: {type: boolean}
+      truncated_wave_band: {type: boolean}
+      incremental_pid: {type: boolean}
+      nearest_lookup: {type: boolean}
+      tension_diagnostic: {type: boolean}
+      pitch_acceleration_per_sample: {type: boolean}
+      wave_gravity_9_81: {type: boolean}
+      still_water_kinematics_depth: {type: boolean}
+      signed_rotor_powers: {type: boolean}
+      no_axial_wave_inertia: {type: boolean}
+      generator_torque_nm: {type: number}
+      derivative_gain: {type: number}
+      initial_blade_pitch_rad: {type: number}
+      fixed_blade_pitch_rad: {type: [number, "null"]}
+      wave_components: {type: integer, minimum: 2, maximum: 20000}
+      wave_spectrum: {enum: [pierson-moskowitz, jonswap]}
+      jonswap_gamma: {type: number, exclusiveMinimum: 0}
+      wave_band_low_fpm: {type: number, exclusiveMinimum: 0}
+      wave_band_high_fpm: {type: number, exclusiveMinimum: 0}
+      initial_state:
+        description: "[surge, surge velocity, heave, heave velocity, pitch, pitch rate, rotor speed] in the Betti frame"
+        type: array
+        items: {type: number}
+        minItems: 7
+        maxItems: 7
+  wave_phases:
+    description: How wave phases are drawn; numpy-legacy reproduces the authors' published seeds (Q14).
+    enum: [seedsequence, numpy-legacy]
+    default: seedsequence
+  rotor_table:
+    description: Path of a rotor table (.txt ROSCO or .nc AeroDyn), relative to the working directory; null = the bundled ROSCO NREL-5MW table.
+    type: [string, "null"]
+    x-allowed: "null (the bundled ROSCO table) or the path of a .txt or .nc rotor table"
+  environment:
+    type: object
+    additionalProperties: false
+    properties:
+      mean_wind_mps: {type: number, exclusiveMinimum: 0, description: Mean hub-height wind speed (m/s).}
+      wind_model: {enum: [IECVKM, IECKAI], description: IEC turbulence spectrum (von Karman or Kaimal).}
+      turbulence_class: {enum: [A, B, C], description: IEC normal-turbulence class.}
+      hub_height_m: {type: number, exclusiveMinimum: 0}
+      wave_reference_wind_mps:
+        description: U_19.5 of the wave spectrum; null = the mean hub wind (D6).
+        type: [number, "null"]
+        exclusiveMinimum: 0
+  run:
+    description: The time grid of every trial.
+    type: object
+    additionalProperties: false
+    required: [duration_s, spin_up_s, dt_s, output_dt_s]
+    properties:
+      duration_s: {type: number, exclusiveMinimum: 0, description: Simulated time per trial (s).}
+      spin_up_s: {type: number, minimum: 0, description: Discarded start (s); shorter than duration_s.}
+      dt_s: {type: number, exclusiveMinimum: 0, description: RK4 step (s).}
+      output_dt_s: {type: number, exclusiveMinimum: 0, description: Output sample interval (s), a multiple of dt_s.}
+  threads:
+    description: Numba threads per simulation job (Snakemake runs cores/threads jobs at once).
+    type: integer
+    minimum: 1
+    maximum: 1024
+    default: 1
+  analysis:
+    description: Settings of the analyses; changing them never re-runs a simulation.
+    type: object
+    additionalProperties: false
+    required: [bands, distributions, steady, kd_sweep]
+    properties:
+      bands:
+        type: object
+        additionalProperties: false
+        required: [percentiles]
+        properties:
+          percentiles:
+            description: Across-ensemble percentiles at each time (percent).
+            type: array
+            items: {type: number, minimum: 0, maximum: 100}
+            minItems: 1
+            uniqueItems: true
+      distributions:
+        type: object
+        additionalProperties: false
+        required: [bins, stride]
+        properties:
+          bins: {type: integer, minimum: 1, maximum: 100000, description: Histogram bins.}
+          stride: {type: integer, minimum: 1, description: Pooled states use every stride-th output sample.}
+      steady:
+        description: Steady (constant wind, still water) validation runs, at the study's dt and output step.
+        type: object
+        additionalProperties: false
+        required: [duration_s, window_s]
+        properties:
+          duration_s: {type: number, exclusiveMinimum: 0, description: Length of each steady run (s), nothing discarded.}
+          window_s: {type: number, exclusiveMinimum: 0, description: Summaries (means, stds) over the last window_s seconds.}
+      kd_sweep:
+        description: Derivative-gain sweep, np.linspace(kd_min, kd_max, kd_count), one run of duration_s each.
+        type: object
+        additionalProperties: false
+        required: [kd_min, kd_max, kd_count, duration_s]
+        properties:
+          kd_min: {type: number, minimum: 0}
+          kd_max: {type: number, minimum: 0}
+          kd_count: {type: integer, minimum: 1, maximum: 10000}
+          duration_s: {type: number, exclusiveMinimum: 0}
