@@ -10,7 +10,7 @@ run:
   output_dt_s: 0.5
 analysis:
   bands:
-    percentiles: [12.5, 50.0, 87.5]
+    percentiles: [12.5, 37.5, 50.0, 62.5, 87.5]
   distributions:
     bins: 10
     stride: 4

@@ -42,7 +42,7 @@ threads: 1
 # Analyses: changing these re-runs only the analysis that uses them, never a simulation.
 analysis:
   bands:
-    percentiles: [12.5, 37.5, 50.0, 62.5, 87.5]
+    percentiles: [1.0, 5.0, 12.5, 37.5, 50.0, 62.5, 87.5, 95.0, 99.0]   # the authors' five plus the tails
   distributions:
     bins: 100
     stride: 20                # pooled states every 20th sample (10 s)
