@@ -10,7 +10,7 @@ import pytest
 import xarray as xr
 
 from fowt import cli
-from fowt.outputs import VARIABLES
+from fowt.variables import VARIABLES
 
 FAST = ["--duration", "20", "--spin-up", "5", "--quiet"]
 

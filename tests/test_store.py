@@ -14,7 +14,7 @@ import zarr
 
 from fowt import store
 from fowt.errors import FowtInputError
-from fowt.outputs import VARIABLES
+from fowt.variables import VARIABLES
 from fowt.seeds import seed_table
 
 N_TIME = 11

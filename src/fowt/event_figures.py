@@ -29,18 +29,9 @@ import xarray as xr
 
 from . import plotting
 from .errors import FowtInputError
+from .variables import PAPER_EVENT_CHANNELS
 
-EVENT_VARIABLES: tuple[str, ...] = (
-    "wind_speed",
-    "wave_elevation",
-    "surge",
-    "surge_velocity",
-    "heave",
-    "heave_velocity",
-    "pitch",
-    "pitch_rate",
-    "pitch_acceleration",
-)
+EVENT_VARIABLES: tuple[str, ...] = PAPER_EVENT_CHANNELS
 WIND_DROP_EXTRA: tuple[str, ...] = ("rotor_speed", "blade_pitch")
 RERUN_VARIABLES: tuple[str, ...] = ("pitch", "pitch_rate", "pitch_acceleration")
 FAMILY_TITLES: dict[str, str] = {

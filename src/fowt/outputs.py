@@ -11,23 +11,10 @@ import xarray as xr
 from . import constants as c
 from . import kernel as k
 from .presets import QUIRK_SWITCHES, Physics
+from .variables import VARIABLES
 
 RAD_TO_DEG = 180.0 / np.pi
 
-VARIABLES: dict[str, tuple[str, str]] = {
-    "wind_speed": ("m s-1", "hub-height horizontal wind speed"),
-    "wave_elevation": ("m", "wave surface elevation at the mean surge position"),
-    "surge": ("m", "platform surge (downwind positive)"),
-    "surge_velocity": ("m s-1", "platform surge velocity"),
-    "heave": ("m", "platform heave (upward positive, from the rest position)"),
-    "heave_velocity": ("m s-1", "platform heave velocity"),
-    "pitch": ("degree", "platform pitch"),
-    "pitch_rate": ("degree s-1", "platform pitch rate"),
-    "pitch_acceleration": ("degree s-2", "platform pitch acceleration"),
-    "rotor_speed": ("rpm", "rotor (low-speed shaft) speed"),
-    "blade_pitch": ("degree", "collective blade pitch angle"),
-    "tendon_tension": ("N", "mean axial tension per tendon"),
-}
 PAPER_ACCELERATION_UNITS = "degree s-1 per sample"
 PAPER_TENSION_NAME = "tension diagnostic -sqrt(Qt_zeta^2 + Qt_eta^2)/8 (paper, negative)"
 

@@ -21,6 +21,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .errors import FowtInputError
+from .variables import VARIABLES
 
 #: rcParams applied while a figure is built and saved.
 STYLE: dict[str, Any] = {
@@ -55,20 +56,7 @@ COLORS: dict[str, str] = {
 CYCLE: tuple[str, ...] = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b")
 
 #: The ensemble's variables in the paper's panel order (others follow alphabetically).
-VARIABLE_ORDER: tuple[str, ...] = (
-    "wind_speed",
-    "wave_elevation",
-    "surge",
-    "surge_velocity",
-    "heave",
-    "heave_velocity",
-    "pitch",
-    "pitch_rate",
-    "pitch_acceleration",
-    "rotor_speed",
-    "blade_pitch",
-    "tendon_tension",
-)
+VARIABLE_ORDER: tuple[str, ...] = tuple(VARIABLES)
 
 _UMASK = os.umask(0o022)
 os.umask(_UMASK)

@@ -1,0 +1,18 @@
+"""The output variables of a trajectory: stored names with their CF ``units`` and ``long_name``."""
+
+VARIABLES: dict[str, tuple[str, str]] = {
+    "wind_speed": ("m s-1", "hub-height horizontal wind speed"),
+    "wave_elevation": ("m", "wave surface elevation at the mean surge position"),
+    "surge": ("m", "platform surge (downwind positive)"),
+    "surge_velocity": ("m s-1", "platform surge velocity"),
+    "heave": ("m", "platform heave (upward positive, from the rest position)"),
+    "heave_velocity": ("m s-1", "platform heave velocity"),
+    "pitch": ("degree", "platform pitch"),
+    "pitch_rate": ("degree s-1", "platform pitch rate"),
+    "pitch_acceleration": ("degree s-2", "platform pitch acceleration"),
+    "rotor_speed": ("rpm", "rotor (low-speed shaft) speed"),
+    "blade_pitch": ("degree", "collective blade pitch angle"),
+    "tendon_tension": ("N", "mean axial tension per tendon"),
+}
+#: The nine channels of the paper's event figures, in its panel order (the order of VARIABLES).
+PAPER_EVENT_CHANNELS: tuple[str, ...] = tuple(VARIABLES)[:9]
