@@ -295,3 +295,15 @@ def test_pitch_acceleration_switch():
 def test_physics_is_frozen_dataclass():
     with pytest.raises(dataclasses.FrozenInstanceError):
         presets.PAPER.double_drag = False  # type: ignore[misc]
+
+
+@pytest.mark.parametrize("preset_name", ["paper", "corrected"])
+def test_every_lane_computes_the_same_trajectory(preset_name):
+    """The same inputs in all LANES positions of a group (and in a second, partly filled group) agree bitwise."""
+    physics = presets.preset(preset_name)
+    run = RunSettings(duration_s=30.0, spin_up_s=0.0, dt_s=0.05, output_dt_s=0.05)
+    wind, seas = _short_inputs(physics, 1, run, seed=21)
+    n = LANES + 3
+    raw = integ.integrate(physics, default_rotor_table(), run, np.repeat(wind, n, axis=0), seas * n, threads=1)
+    for lane in range(1, n):
+        assert np.array_equal(raw[:, lane], raw[:, 0])
