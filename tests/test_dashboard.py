@@ -526,7 +526,7 @@ def test_colours_and_order_match_fowt_plotting():
     from fowt import plotting
 
     assert fd.CHANNEL_ORDER == plotting.VARIABLE_ORDER
-    assert {k: plotting.COLORS[k] for k in fd.COLORS} == fd.COLORS
+    assert fd.COLORS is plotting.COLORS
 
 
 def test_build_app_never_raises(tmp_path, copy_results):

@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from .palette import COLORS
 from .variables import PAPER_EVENT_CHANNELS, VARIABLES
 
 log = logging.getLogger("fowt.dashboard")
@@ -68,20 +69,8 @@ SHORT_NAMES: dict[str, str] = {
     "blade_pitch": "blade pitch",
     "tendon_tension": "tendon tension",
 }
-#: The ensemble's variables in the paper's panel order (fowt.variables), and the figures'
-#: colours: the same as :data:`fowt.plotting.COLORS` (a test checks), kept here because
-#: importing fowt.plotting loads matplotlib, which the page does not need.
+#: The ensemble's variables in the paper's panel order (fowt.variables).
 CHANNEL_ORDER: tuple[str, ...] = tuple(VARIABLES)
-COLORS: dict[str, str] = {
-    "band_outer": "#9ecae1",
-    "band_inner": "#3182bd",
-    "median": "#08306b",
-    "envelope": "#636363",
-    "trajectory": "#d62728",
-    "state": "#7f7f7f",
-    "maximum": "#d62728",
-    "minimum": "#1f77b4",
-}
 OUTER_BAND: tuple[float, float] = (12.5, 87.5)
 INNER_BAND: tuple[float, float] = (37.5, 62.5)
 MEDIAN = 50.0

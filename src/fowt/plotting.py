@@ -21,6 +21,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .errors import FowtInputError
+from .palette import COLORS  # noqa: F401  (the figures use plotting.COLORS)
 from .variables import VARIABLES
 
 #: rcParams applied while a figure is built and saved.
@@ -42,17 +43,6 @@ STYLE: dict[str, Any] = {
 }
 
 #: Colours shared by the figures (ensemble bands, state / maxima / minima PDFs, cases).
-COLORS: dict[str, str] = {
-    "band_outer": "#9ecae1",
-    "band_inner": "#3182bd",
-    "median": "#08306b",
-    "envelope": "#636363",
-    "trajectory": "#d62728",
-    "state": "#7f7f7f",
-    "maximum": "#d62728",
-    "minimum": "#1f77b4",
-    "reference": "#2ca02c",
-}
 CYCLE: tuple[str, ...] = ("#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b")
 
 #: The ensemble's variables in the paper's panel order (others follow alphabetically).
