@@ -44,10 +44,20 @@ include: "workflow/rules/bands.smk"
 include: "workflow/rules/distributions.smk"
 include: "workflow/rules/steady.smk"
 include: "workflow/rules/kd_sweep.smk"
+include: "workflow/rules/extremes.smk"
+include: "workflow/rules/heave_pitch.smk"
+include: "workflow/rules/events.smk"
+include: "workflow/rules/spectra.smk"
+include: "workflow/rules/reruns.smk"
 include: "workflow/rules/catalog.smk"
 
 
-localrules: all, simulation_spec, rotor_table, seeds, catalog
+# `snakemake --report results/report.html` (after a run): one HTML file with every figure and
+# table marked report(...) in the rules, captions in workflow/report/.
+report: "workflow/report/workflow.rst"
+
+
+localrules: all, simulation_spec, rotor_table, seeds, catalog, spectra, reruns
 
 
 rule all:
@@ -55,4 +65,7 @@ rule all:
         CATALOG,
         ENSEMBLE,
         PRODUCTS,
+        TABLES,
+        FIGURE_FILES,
+        FIGURE_DIRS,
     default_target: True

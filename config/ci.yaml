@@ -22,3 +22,35 @@ analysis:
     kd_max: 0.3
     kd_count: 3
     duration_s: 20.0
+  extremes:
+    n_boot: 10                # 4 trials are too few for a GEV fit: the table says so (a note per fit)
+  heave_pitch:
+    bins: 10
+    stride: 4
+    pdf_bins: 10
+  events:
+    top_k: 2
+    # Loosened to the 50 s records, so that the tiny run flags events (wave surge, short- and
+    # long-correlated) and exercises the spectra (including a skipped one) and the re-runs.
+    criteria:
+      envelope_window_s: 5.0
+      normal_quantile: 0.7
+      anomaly_quantile: 0.9
+      merge_gap_s: 2.0
+      short_max_duration_s: 8.0
+      long_min_duration_s: 10.0
+      wind_drop_window_s: 5.0
+      wind_drop_lookback_s: 5.0
+      wind_drop_response_s: 10.0
+      surge_quantile: 0.99
+      wave_quantile: 0.9
+      wave_context_s: 5.0
+      quiet_min_duration_s: 8.0
+      quiet_input_quantile: 0.999
+      quiet_wave_quantile: 0.9999
+      stats_stride: 1
+  reruns:
+    realizations: 2
+    verdict:
+      envelope_window_s: 5.0
+      context_s: 5.0

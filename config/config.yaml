@@ -54,3 +54,57 @@ analysis:
     kd_max: 1.0
     kd_count: 200
     duration_s: 300.0
+  # The rare-event analyses (docs/events.md). Event figures draw the 12.5-87.5 % and 37.5-62.5 %
+  # bands and the median of analysis.bands: keep those five percentiles in its list.
+  extremes:                   # per-trial max/min of every variable, co-occurrence, GEV fits
+    variables: [surge, heave, pitch]   # GEV fit and figure of their maxima and minima
+    n_boot: 200               # bootstrap refits per fit (0 = no confidence intervals)
+    seed: 0                   # of the bootstrap resampling
+    return_periods: [10, 100, 1000, 10000]   # "once in N trials" return levels
+    confidence: 0.95
+  heave_pitch:                # binned scatter both ways (Pearson r) and conditional PDFs
+    bins: 100
+    stride: 20                # pooled states every 20th sample (10 s), as the authors did
+    pdf_bins: 100
+    pdf_mode: trial           # PDFs at each trial's max / min (or: threshold, beyond the tail quantiles)
+    tail: 0.01                # (pdf_mode threshold only)
+  events:                     # flagged events: a checkpoint; at most top_k per category
+    top_k: 10
+    criteria:                 # fowt.events.EventCriteria; each default and its reason: docs/events.md §3.3
+      envelope_window_s: 50.0           # centred moving-RMS window of the envelopes (s)
+      normal_quantile: 0.9              # pooled envelope quantile above which a channel is "elevated"
+      anomaly_quantile: 0.99            # ... that an anomaly must reach somewhere in its region
+      merge_gap_s: 30.0                 # elevated runs closer than this are one region (s)
+      platform_variables: [pitch, pitch_rate, heave]                # short / long-correlated
+      pitch_variables: [pitch, pitch_rate, pitch_acceleration]      # quiet pitch
+      short_max_duration_s: 200.0       # short-correlated: back to normal within this (s)
+      long_min_duration_s: 500.0        # long-correlated: elevated at least this long (s)
+      rotor_drop_fraction: 0.1          # rotor collapse: at least 10 % below its median
+      wind_drop_window_s: 30.0          # "sudden" wind drop: within this (s) ...
+      wind_drop_sigma: 4.0              # ... by at least this many wind standard deviations
+      wind_drop_lookback_s: 60.0        # drop and blade pitch looked for this long before the collapse (s)
+      wind_drop_response_s: 120.0       # surge response looked for this long after it (s)
+      blade_pitch_tolerance_deg: 0.5    # "at its lower limit": within this of the lowest blade pitch (deg)
+      wind_drop_surge_quantile: 0.99    # wind-drop events: the surge excursion's pooled quantile
+      surge_quantile: 0.9999            # wave-surge events: surge or surge-rate excursion's quantile
+      wave_quantile: 0.99               # ... with large waves (|elevation| quantile) ...
+      wave_context_s: 30.0              # ... within this of the excursion (s)
+      quiet_min_duration_s: 300.0       # quiet pitch: pitch-elevated at least this long (s) ...
+      quiet_input_quantile: 0.99        # ... while wind and wave envelopes stay below this quantile ...
+      quiet_wave_quantile: 0.999        # ... and |wave elevation| below this one
+      stats_stride: 10                  # pooled statistics from every 10th sample (5 s)
+  spectra:                    # calm- versus anomalous-window |FFT| of wind and waves, per event
+    categories: [wind_drop_surge, wave_surge, short_correlated, long_correlated, quiet_pitch]
+    max_frequency_hz: 1.0     # stored up to this frequency (figures: the paper's 0.001-0.2 Hz)
+  reruns:                     # controlled re-runs and the wind-versus-wave verdict, per event
+    realizations: 5           # R members per random family (same wind / new waves, same waves / new wind)
+    categories: [long_correlated, quiet_pitch]   # the paper re-ran its long and quiet-pitch events
+    verdict:                  # fowt.reruns.VerdictRule (docs/events.md §5)
+      variable: pitch_rate              # whose envelope is compared
+      envelope_window_s: 50.0           # its moving-RMS window (s)
+      context_s: 100.0                  # correlation over the window widened by this (s)
+      baseline_quantile: 0.9            # each trajectory's own normal: this quantile outside the window
+      min_correlation: 0.5              # a re-run keeps the anomaly: envelope r at least this ...
+      min_persistence_ratio: 0.5        # ... and persistence at least this fraction of the original's
+      keep_fraction: 0.6                # a family keeps it: at least this fraction of its re-runs do
+      lose_fraction: 0.2                # a family loses it: at most this fraction do

@@ -20,3 +20,16 @@ analysis:
     kd_max: 1.0
     kd_count: 8
     duration_s: 100.0
+  extremes:
+    n_boot: 50
+  heave_pitch:
+    bins: 40
+    pdf_bins: 40
+  events:
+    top_k: 3
+    criteria:                 # scaled to the 300 s records (the study's are 1500 s)
+      short_max_duration_s: 60.0
+      long_min_duration_s: 120.0
+      quiet_min_duration_s: 100.0
+  reruns:
+    realizations: 3

@@ -1,9 +1,14 @@
 """A static STAC catalog (pystac) of a results folder: one item per product, with its provenance.
 
-``results/catalog/catalog.json`` links one item per product (``seeds``, ``ensemble``, ``bands``,
-``distributions``, ``steady``, ``kd_sweep``). Each item's assets point at the product's files with
-relative links (the catalog is self-contained: copy or serve the whole results folder and it still
-resolves), and its properties carry the provenance the stores hold in their attributes:
+``results/catalog/catalog.json`` links one item per product (:data:`PRODUCTS`: ``seeds``,
+``ensemble``, ``bands``, ``distributions``, ``steady``, ``kd_sweep``, ``extremes``,
+``heave_pitch``, ``pitch_heave``, ``heave_pitch_pdfs``, ``events``, ``spectra``, ``reruns``).
+Each item's assets point at the product's files with relative links (the catalog is
+self-contained: copy or serve the whole results folder and it still resolves): its ``data``, its
+``figure``, the files of :data:`EXTRA_ASSETS` (tables, per-variable and per-event figures), and
+the per-event files a store lists in its ``fowt_assets`` attribute (the spectra and re-runs of
+each flagged event). Its properties carry the provenance the stores hold in their attributes
+(for the events table, which is a CSV, those of ``events/criteria.json``):
 
 - ``processing:software`` (fowt version) and ``processing:lineage`` (the stage), from the STAC
   processing extension;
@@ -48,7 +53,44 @@ PRODUCTS: tuple[tuple[str, str, str | None, str, str | None], ...] = (
     ),
     ("steady", "steady.zarr", "figures/steady.png", "Steady validation runs (constant wind, still water)", None),
     ("kd_sweep", "kd_sweep.zarr", "figures/kd_sweep.png", "Derivative-gain sweep of the rotor-speed spread", None),
+    ("extremes", "extremes.zarr", None, "Per-trial maxima and minima of every variable, and GEV fits of their extremes", "ensemble"),
+    ("heave_pitch", "heave_pitch.zarr", "figures/heave_pitch.png", "Pitch binned by heave (mean, percentiles, Pearson r)", "ensemble"),
+    ("pitch_heave", "pitch_heave.zarr", "figures/heave_pitch.png", "Heave binned by pitch (mean, percentiles, Pearson r)", "ensemble"),
+    (
+        "heave_pitch_pdfs",
+        "heave_pitch_pdfs.zarr",
+        "figures/heave_pitch.png",
+        "PDFs of pitch at extreme heave and of heave at extreme pitch",
+        "ensemble",
+    ),
+    ("events", "events.csv", None, "Flagged events: at most top_k per category, with windows, scores and peaks", "ensemble"),
+    ("spectra", "spectra.zarr", None, "Wind and wave spectra of each flagged event against a calm window", "events"),
+    ("reruns", "reruns.zarr", None, "Controlled re-runs of flagged events (same wind / same waves) and their verdicts", "events"),
 )
+#: More files of an item: (asset key, path or glob relative to the results folder, media type,
+#: roles, title); a glob gives one asset per file, keyed ``<key>-<file stem>``. Missing files are
+#: left out.
+EXTRA_ASSETS: dict[str, tuple[tuple[str, str, str, tuple[str, ...], str], ...]] = {
+    "extremes": (
+        ("gev-table", "extremes/gev.csv", "text/csv", ("data",), "GEV fits: one row per variable and kind"),
+        ("cooccurrence", "extremes/cooccurrence.csv", "text/csv", ("data",),
+         "Co-occurrence: every channel at each channel's per-trial extremes"),
+        ("figure", "figures/gev/*.png", "image/png", ("overview",), "GEV fit and return levels"),
+    ),
+    "events": (
+        ("criteria", "events/criteria.json", "application/json", ("metadata",), "The detection criteria and top_k"),
+        ("levels", "events/levels.json", "application/json", ("metadata",), "The pooled normal levels of the criteria"),
+        ("figure", "figures/events/*.png", "image/png", ("overview",), "Event trajectory against the ensemble bands"),
+    ),
+    "reruns": (
+        ("verdicts", "verdicts.csv", "text/csv", ("data",), "Verdict of every re-run event"),
+        ("summary", "reruns_summary.csv", "text/csv", ("data",), "How often the paper's conclusion holds"),
+    ),
+}
+#: A JSON file whose top-level keys give the provenance of a non-Zarr product.
+PROVENANCE_FILES: dict[str, str] = {"events": "events/criteria.json"}
+#: The attribute in which a store lists per-event assets (JSON: key, href, media_type, roles, title).
+ASSETS_ATTR = "fowt_assets"
 PROVENANCE_KEYS = (
     "config_hash",
     "source_config_hash",
@@ -133,11 +175,15 @@ def build_catalog(
                     properties[f"fowt:{key}"] = _maybe_json(attrs[key])
             media, roles = ZARR_MEDIA_TYPE, ["data"]
         else:
-            properties["processing:software"] = {"fowt": _fowt_version()}
+            attrs = _json_attrs(results / PROVENANCE_FILES[item_id]) if item_id in PROVENANCE_FILES else {}
+            properties["processing:software"] = {"fowt": attrs.get("fowt_version", _fowt_version())}
+            for key in PROVENANCE_KEYS:
+                if key in attrs:
+                    properties[f"fowt:{key}"] = _maybe_json(attrs[key])
             if "seed_root" in study:
-                properties["fowt:seed_root"] = study["seed_root"]
+                properties.setdefault("fowt:seed_root", study["seed_root"])
             if "n_trials" in study:
-                properties["fowt:n_trials"] = study["n_trials"]
+                properties.setdefault("fowt:n_trials", study["n_trials"])
             media, roles = "text/csv", ["data"]
         item = pystac.Item(
             id=item_id,
@@ -152,6 +198,7 @@ def build_catalog(
             assets.append(("figure", results / figure, pystac.MediaType.PNG, ["overview"], f"Figure: {title}"))
         if item_id == "ensemble":
             assets.extend(_simulation_assets(results, path))
+        assets.extend(_extra_assets(results, item_id, attrs))
         assets_for[item_id] = assets
         items[item_id] = item
         catalog.add_item(item)
@@ -177,6 +224,43 @@ def build_catalog(
         if written.name != output.name:
             written.rename(tmp / output.name)
     return output
+
+
+def _json_attrs(path: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _extra_assets(results: Path, item_id: str, attrs: Mapping[str, Any]) -> list[tuple[str, Path, str, list[str], str]]:
+    """:data:`EXTRA_ASSETS` of an item that exist, and the per-event files its store lists (``fowt_assets``)."""
+    out: list[tuple[str, Path, str, list[str], str]] = []
+    for key, pattern, media, roles, title in EXTRA_ASSETS.get(item_id, ()):
+        if any(ch in pattern for ch in "*?["):
+            for path in sorted(results.glob(pattern)):
+                if path.is_file():
+                    out.append((f"{key}-{path.stem}", path, media, list(roles), f"{title}: {path.stem}"))
+        elif (results / pattern).exists():
+            out.append((key, results / pattern, media, list(roles), title))
+    listed = _maybe_json(attrs.get(ASSETS_ATTR, []))
+    for asset in listed if isinstance(listed, list) else []:
+        try:
+            path = (results / str(asset["href"])).resolve()
+            key = str(asset["key"])
+        except (KeyError, TypeError):
+            continue
+        if path.exists() and path.is_relative_to(results.resolve()):
+            out.append((key, path, str(asset.get("media_type", "application/octet-stream")),
+                        list(asset.get("roles", ["data"])), str(asset.get("title", key))))
+    seen: set[str] = set()
+    unique = []
+    for asset in out:  # asset keys are unique within an item
+        if asset[0] not in seen and asset[0] not in ("data", "figure"):
+            seen.add(asset[0])
+            unique.append(asset)
+    return unique
 
 
 def _simulation_assets(results: Path, ensemble: Path) -> list[tuple[str, Path, str, list[str], str]]:

@@ -7,7 +7,11 @@ any job starts:
 1. the JSON schema (``workflow/schemas/config.schema.yaml``): keys, types and ranges;
 2. Python checks: values that must agree with each other (spin-up shorter than the run, a stride
    shorter than the output series, ...), physics overrides against :class:`~fowt.presets.Physics`
-   and the rotor table file.
+   and the rotor table file; the rare-event analyses' settings through the library's own
+   validators: ``analysis.events.criteria`` by :meth:`fowt.events.EventCriteria.from_mapping`
+   and ``analysis.reruns.verdict`` by :class:`fowt.reruns.VerdictRule` (their one-line errors are
+   re-worded to name the config field, e.g. ``config: analysis.events.criteria.normal_quantile:
+   1.5 is not allowed; ...``).
 
 Every failure is a :class:`~fowt.errors.FowtInputError` with one line naming the field and what is
 allowed, e.g. ``config: n_trials: -5 is not allowed; use an integer from 1 to 1000000``.
@@ -150,6 +154,64 @@ class KdSweepSettings:
 
 
 @dataclass(frozen=True)
+class ExtremesSettings:
+    """Per-trial extremes of every variable; GEV fits (``n_boot`` bootstrap refits) of ``variables``."""
+
+    variables: tuple[str, ...]
+    n_boot: int
+    seed: int
+    return_periods: tuple[float, ...]
+    confidence: float
+
+
+@dataclass(frozen=True)
+class HeavePitchSettings:
+    """Binned scatter (``bins`` equal intervals, every ``stride``-th sample) and conditional PDFs."""
+
+    bins: int
+    stride: int
+    pdf_bins: int
+    pdf_mode: str
+    tail: float
+
+
+@dataclass(frozen=True)
+class EventsSettings:
+    """Event detection: every :class:`fowt.events.EventCriteria` field (resolved) and ``top_k`` per category."""
+
+    top_k: int
+    criteria: Mapping[str, Any]
+
+    def event_criteria(self) -> Any:
+        from .events import EventCriteria
+
+        return EventCriteria.from_mapping(self.criteria)
+
+
+@dataclass(frozen=True)
+class SpectraSettings:
+    """Which flagged events get calm-versus-anomalous spectra, and the highest frequency stored."""
+
+    categories: tuple[str, ...]
+    max_frequency_hz: float
+
+
+@dataclass(frozen=True)
+class RerunsSettings:
+    """Controlled re-runs: R realizations per random family, for the events of ``categories``;
+    ``verdict`` holds every :class:`fowt.reruns.VerdictRule` field (resolved)."""
+
+    realizations: int
+    categories: tuple[str, ...]
+    verdict: Mapping[str, Any]
+
+    def verdict_rule(self) -> Any:
+        from .reruns import VerdictRule
+
+        return VerdictRule(**self.verdict)
+
+
+@dataclass(frozen=True)
 class StudyConfig:
     """The whole study, typed and validated."""
 
@@ -167,6 +229,11 @@ class StudyConfig:
     distributions: DistributionSettings
     steady: SteadySettings
     kd_sweep: KdSweepSettings
+    extremes: ExtremesSettings
+    heave_pitch: HeavePitchSettings
+    events: EventsSettings
+    spectra: SpectraSettings
+    reruns: RerunsSettings
 
     # -- blocks ---------------------------------------------------------------------------------
 
@@ -219,6 +286,27 @@ class StudyConfig:
             "rotor_table_sha256": self.rotor.sha256,
         }
 
+    # The rare-event analyses read the ensemble only: their settings are all they depend on (besides
+    # the ensemble itself, an input of their rules).
+
+    def extremes_spec(self) -> dict[str, Any]:
+        return _plain(self.extremes)
+
+    def heave_pitch_spec(self) -> dict[str, Any]:
+        return _plain(self.heave_pitch)
+
+    def events_spec(self) -> dict[str, Any]:
+        """What the detection depends on: the resolved criteria and top_k."""
+        return {"top_k": self.events.top_k, "criteria": _plain(self.events.criteria)}
+
+    def spectra_spec(self) -> dict[str, Any]:
+        """What one event's spectra depend on (besides the event and the ensemble)."""
+        return {"max_frequency_hz": self.spectra.max_frequency_hz}
+
+    def reruns_spec(self) -> dict[str, Any]:
+        """What one event's re-runs and verdict depend on (besides the event, the ensemble and the rotor table)."""
+        return {"realizations": self.reruns.realizations, "verdict": _plain(self.reruns.verdict)}
+
     def study_spec(self) -> dict[str, Any]:
         """The whole resolved study (for provenance, not for paths)."""
         return {
@@ -239,6 +327,11 @@ class StudyConfig:
                 "distributions": _plain(self.distributions),
                 "steady": _plain(self.steady),
                 "kd_sweep": _plain(self.kd_sweep),
+                "extremes": _plain(self.extremes),
+                "heave_pitch": _plain(self.heave_pitch),
+                "events": _plain(self.events),
+                "spectra": _plain(self.spectra),
+                "reruns": _plain(self.reruns),
             },
         }
 
@@ -442,7 +535,25 @@ TOP_LEVEL_KEYS = (
     "threads",
     "analysis",
 )
-ANALYSIS_KEYS = ("bands", "distributions", "steady", "kd_sweep")
+ANALYSIS_KEYS = (
+    "bands",
+    "distributions",
+    "steady",
+    "kd_sweep",
+    "extremes",
+    "heave_pitch",
+    "events",
+    "spectra",
+    "reruns",
+)
+EXTREMES_KEYS = ("variables", "n_boot", "seed", "return_periods", "confidence")
+HEAVE_PITCH_KEYS = ("bins", "stride", "pdf_bins", "pdf_mode", "tail")
+HEAVE_PITCH_MODES = ("trial", "threshold")
+EVENTS_KEYS = ("top_k", "criteria")
+SPECTRA_KEYS = ("categories", "max_frequency_hz")
+RERUNS_KEYS = ("realizations", "categories", "verdict")
+MAX_TOP_K = 1000
+MAX_REALIZATIONS = 1000
 
 
 def _fail(name: str, value: Any, allowed: str) -> FowtInputError:
@@ -594,6 +705,13 @@ def _build(config: Mapping[str, Any], base_dir: Path, schema: Mapping[str, Any] 
         ),
         run,
     )
+    extremes = _extremes(_mapping("analysis.extremes", _require(analysis, "extremes", "analysis"), EXTREMES_KEYS))
+    heave_pitch = _heave_pitch(
+        _mapping("analysis.heave_pitch", _require(analysis, "heave_pitch", "analysis"), HEAVE_PITCH_KEYS), run
+    )
+    events = _events(_mapping("analysis.events", _require(analysis, "events", "analysis"), EVENTS_KEYS))
+    spectra = _spectra(_mapping("analysis.spectra", _require(analysis, "spectra", "analysis"), SPECTRA_KEYS))
+    reruns = _reruns(_mapping("analysis.reruns", _require(analysis, "reruns", "analysis"), RERUNS_KEYS))
     return StudyConfig(
         n_trials=n_trials,
         block_size=block_size,
@@ -609,6 +727,11 @@ def _build(config: Mapping[str, Any], base_dir: Path, schema: Mapping[str, Any] 
         distributions=distributions,
         steady=steady,
         kd_sweep=kd,
+        extremes=extremes,
+        heave_pitch=heave_pitch,
+        events=events,
+        spectra=spectra,
+        reruns=reruns,
     )
 
 
@@ -724,6 +847,142 @@ def _kd_sweep(section: Mapping[str, Any], run: RunSettings) -> KdSweepSettings:
     if abs(steps - round(steps)) > 1e-9 * max(1.0, steps):
         raise _fail(f"{prefix}.duration_s", section["duration_s"], f"it must be a whole number of steps of run.dt_s ({run.dt_s:g} s)")
     return KdSweepSettings(kd_min=kd_min, kd_max=kd_max, kd_count=count, duration_s=duration)
+
+
+def _variable_list(name: str, value: Any, *, allow_empty: bool = False) -> tuple[str, ...]:
+    """A list of output variable names (fowt.variables.VARIABLES), each once."""
+    from .variables import VARIABLES
+
+    allowed = ", ".join(VARIABLES)
+    if isinstance(value, str) or not isinstance(value, (list, tuple)) or (not value and not allow_empty):
+        raise _fail(name, value, f"use a {'' if allow_empty else 'non-empty '}list of output variables ({allowed})")
+    for i, item in enumerate(value):
+        if item not in VARIABLES:
+            raise _fail(f"{name}[{i}]", item, f"use one of {allowed}")
+    if len(set(value)) != len(value):
+        raise _fail(name, list(value), "name each variable once")
+    return tuple(value)
+
+
+def _category_list(name: str, value: Any) -> tuple[str, ...]:
+    """A list of event categories (fowt.events.CATEGORIES), each once; empty = none."""
+    from .events import CATEGORIES
+
+    allowed = ", ".join(repr(c) for c in CATEGORIES)
+    if isinstance(value, str) or not isinstance(value, (list, tuple)):
+        raise _fail(name, value, f"use a list of event categories, each one of {allowed} (empty = none)")
+    for i, item in enumerate(value):
+        if item not in CATEGORIES:
+            raise _fail(f"{name}[{i}]", item, f"use one of {allowed}")
+    if len(set(value)) != len(value):
+        raise _fail(name, list(value), "name each category once")
+    return tuple(value)
+
+
+def _library_error(prefix: str, library: str, exc: FowtInputError) -> FowtInputError:
+    """A library's one-line error (``<library>: <field>: ...``) as a config error naming the config field."""
+    message = " ".join(str(exc).split())
+    if message.startswith(f"{library}: "):
+        message = message[len(library) + 2 :]
+    if message.startswith("unknown setting "):
+        key = message.split()[2].rstrip(";")
+        allowed = message.split("allowed: ", 1)[-1]
+        return FowtInputError(f"config: unknown key {key} in {prefix}; allowed: {allowed}")
+    head, sep, rest = message.partition(": ")
+    if sep and head.isidentifier():
+        return FowtInputError(f"config: {prefix}.{head}: {rest}")
+    return FowtInputError(f"config: {prefix}: {message}")
+
+
+def _extremes(section: Mapping[str, Any]) -> ExtremesSettings:
+    prefix = "analysis.extremes"
+    variables = _variable_list(f"{prefix}.variables", _require(section, "variables", prefix))
+    n_boot = _int(f"{prefix}.n_boot", _require(section, "n_boot", prefix), 0, 100_000)
+    seed = _int(f"{prefix}.seed", section.get("seed", 0), 0, 2**63 - 1)
+    periods_value = section.get("return_periods", [10, 100, 1000, 10000])
+    if isinstance(periods_value, str) or not isinstance(periods_value, (list, tuple)) or not periods_value:
+        raise _fail(f"{prefix}.return_periods", periods_value, "use a non-empty list of numbers of trials > 1")
+    periods = tuple(
+        _number(f"{prefix}.return_periods[{i}]", v, lo=1.0, lo_open=True) for i, v in enumerate(periods_value)
+    )
+    if len(set(periods)) != len(periods):
+        raise _fail(f"{prefix}.return_periods", list(periods_value), "give each return period once")
+    confidence = _number(f"{prefix}.confidence", section.get("confidence", 0.95), lo=0.0, lo_open=True)
+    if confidence >= 1.0:
+        raise _fail(f"{prefix}.confidence", section.get("confidence"), "use a number between 0 and 1 (exclusive)")
+    return ExtremesSettings(
+        variables=variables, n_boot=n_boot, seed=seed, return_periods=periods, confidence=confidence
+    )
+
+
+def _heave_pitch(section: Mapping[str, Any], run: RunSettings) -> HeavePitchSettings:
+    prefix = "analysis.heave_pitch"
+    bins = _int(f"{prefix}.bins", _require(section, "bins", prefix), 1, 100_000)
+    stride = _int(f"{prefix}.stride", _require(section, "stride", prefix), 1)
+    if stride > run.n_outputs:
+        raise _fail(f"{prefix}.stride", stride, f"use at most the number of output samples per trial ({run.n_outputs})")
+    pdf_bins = _int(f"{prefix}.pdf_bins", section.get("pdf_bins", bins), 1, 100_000)
+    mode = section.get("pdf_mode", "trial")
+    if mode not in HEAVE_PITCH_MODES:
+        raise _fail(f"{prefix}.pdf_mode", mode, f"use one of {', '.join(repr(m) for m in HEAVE_PITCH_MODES)}")
+    tail = _number(f"{prefix}.tail", section.get("tail", 0.01), lo=0.0, lo_open=True)
+    if tail >= 0.5:
+        raise _fail(f"{prefix}.tail", section.get("tail"), "use a fraction between 0 and 0.5 (exclusive)")
+    return HeavePitchSettings(bins=bins, stride=stride, pdf_bins=pdf_bins, pdf_mode=mode, tail=tail)
+
+
+def _events(section: Mapping[str, Any]) -> EventsSettings:
+    """``analysis.events``: ``top_k`` and the criteria, checked by :class:`fowt.events.EventCriteria` itself."""
+    from .events import EventCriteria
+
+    prefix = "analysis.events"
+    top_k = _int(f"{prefix}.top_k", _require(section, "top_k", prefix), 1, MAX_TOP_K)
+    fields = {f.name: f for f in dataclasses.fields(EventCriteria)}
+    values = dict(_mapping(f"{prefix}.criteria", section.get("criteria"), tuple(fields)))
+    for key in ("platform_variables", "pitch_variables"):
+        if key in values:
+            values[key] = _variable_list(f"{prefix}.criteria.{key}", values[key])
+    if "stats_stride" in values:
+        values["stats_stride"] = _int(f"{prefix}.criteria.stats_stride", values["stats_stride"], 1)
+    for key, value in values.items():
+        if key not in ("platform_variables", "pitch_variables", "stats_stride"):
+            values[key] = _number(f"{prefix}.criteria.{key}", value)
+    try:
+        criteria = EventCriteria.from_mapping(values)
+    except FowtInputError as exc:
+        raise _library_error(f"{prefix}.criteria", "event criteria", exc) from None
+    return EventsSettings(top_k=top_k, criteria=criteria.to_dict())
+
+
+def _spectra(section: Mapping[str, Any]) -> SpectraSettings:
+    prefix = "analysis.spectra"
+    categories = _category_list(f"{prefix}.categories", _require(section, "categories", prefix))
+    top = _number(f"{prefix}.max_frequency_hz", section.get("max_frequency_hz", 1.0), lo=0.0, lo_open=True)
+    return SpectraSettings(categories=categories, max_frequency_hz=top)
+
+
+def _reruns(section: Mapping[str, Any]) -> RerunsSettings:
+    """``analysis.reruns``: R, the categories, and the verdict rule (checked by :class:`fowt.reruns.VerdictRule`)."""
+    from .reruns import VerdictRule
+
+    prefix = "analysis.reruns"
+    realizations = _int(f"{prefix}.realizations", _require(section, "realizations", prefix), 1, MAX_REALIZATIONS)
+    categories = _category_list(f"{prefix}.categories", _require(section, "categories", prefix))
+    fields = tuple(f.name for f in dataclasses.fields(VerdictRule))
+    values = dict(_mapping(f"{prefix}.verdict", section.get("verdict"), fields))
+    if "variable" in values:
+        from .variables import VARIABLES
+
+        if values["variable"] not in VARIABLES:
+            raise _fail(f"{prefix}.verdict.variable", values["variable"], f"use one of {', '.join(VARIABLES)}")
+    for key, value in values.items():
+        if key != "variable":
+            values[key] = _number(f"{prefix}.verdict.{key}", value)
+    try:
+        rule = VerdictRule(**values)
+    except FowtInputError as exc:
+        raise _library_error(f"{prefix}.verdict", "verdict rule", exc) from None
+    return RerunsSettings(realizations=realizations, categories=categories, verdict=dataclasses.asdict(rule))
 
 
 # ----------------------------------------------------------------------------------------------

@@ -7,7 +7,7 @@ rule bands:
         ensemble=ENSEMBLE,
     output:
         store=directory(f"{RESULTS}/bands.zarr"),
-        figure=f"{FIGURES}/bands.png",
+        figure=report(f"{FIGURES}/bands.png", caption=f"{REPORT}/bands.rst", category="Ensemble"),
     params:
         percentiles=" ".join(f"{p:g}" for p in STUDY.bands.percentiles),
     log:

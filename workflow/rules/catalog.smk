@@ -8,7 +8,11 @@ rule catalog:
         ENSEMBLE,
         SIM_SPEC,
         PRODUCTS,
-        [f"{FIGURES}/{name}.png" for name in ("bands", "distributions", "steady", "kd_sweep")],
+        TABLES,
+        f"{EVENT_DIR}/criteria.json",
+        f"{EVENT_DIR}/levels.json",
+        FIGURE_FILES,
+        FIGURE_DIRS,
     output:
         directory(CATALOG),
     params:

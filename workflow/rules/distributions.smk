@@ -7,7 +7,7 @@ rule distributions:
         ensemble=ENSEMBLE,
     output:
         store=directory(f"{RESULTS}/distributions.zarr"),
-        figure=f"{FIGURES}/distributions.png",
+        figure=report(f"{FIGURES}/distributions.png", caption=f"{REPORT}/distributions.rst", category="Ensemble"),
     params:
         bins=STUDY.distributions.bins,
         stride=STUDY.distributions.stride,

@@ -7,7 +7,7 @@ rule kd_sweep:
         rotor=ancient(ROTOR_COPY),
     output:
         store=directory(f"{RESULTS}/kd_sweep.zarr"),
-        figure=f"{FIGURES}/kd_sweep.png",
+        figure=report(f"{FIGURES}/kd_sweep.png", caption=f"{REPORT}/kd_sweep.rst", category="Validation"),
     params:
         spec=json_param({**STUDY.kd_sweep_spec(), "rotor_table_label": STUDY.rotor.label}),
     log:

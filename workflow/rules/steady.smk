@@ -8,7 +8,7 @@ rule steady:
         rotor=ancient(ROTOR_COPY),
     output:
         store=directory(f"{RESULTS}/steady.zarr"),
-        figure=f"{FIGURES}/steady.png",
+        figure=report(f"{FIGURES}/steady.png", caption=f"{REPORT}/steady.rst", category="Validation"),
     params:
         spec=json_param({**STUDY.steady_spec(), "rotor_table_label": STUDY.rotor.label}),
     log:

@@ -100,7 +100,7 @@ properties:
     description: Settings of the analyses; changing them never re-runs a simulation.
     type: object
     additionalProperties: false
-    required: [bands, distributions, steady, kd_sweep]
+    required: [bands, distributions, steady, kd_sweep, extremes, heave_pitch, events, spectra, reruns]
     properties:
       bands:
         type: object
@@ -138,3 +138,106 @@ properties:
           kd_max: {type: number, minimum: 0}
           kd_count: {type: integer, minimum: 1, maximum: 10000}
           duration_s: {type: number, exclusiveMinimum: 0}
+      extremes:
+        description: Per-trial maxima and minima of every variable, the co-occurrence table, and GEV fits with bootstrap intervals (fowt.extremes).
+        type: object
+        additionalProperties: false
+        required: [variables, n_boot]
+        properties:
+          variables:
+            description: Variables whose per-trial maxima and minima get a GEV fit and a figure.
+            type: array
+            items: {enum: [wind_speed, wave_elevation, surge, surge_velocity, heave, heave_velocity, pitch, pitch_rate, pitch_acceleration, rotor_speed, blade_pitch, tendon_tension]}
+            minItems: 1
+            uniqueItems: true
+          n_boot: {type: integer, minimum: 0, maximum: 100000, description: Bootstrap refits per GEV fit (0 = no intervals).}
+          seed: {type: integer, minimum: 0, description: Seed of the bootstrap resampling.}
+          return_periods:
+            description: '"Once in N trials" return levels, N > 1.'
+            type: array
+            items: {type: number, exclusiveMinimum: 1}
+            minItems: 1
+            uniqueItems: true
+          confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: Level of the bootstrap intervals.}
+      heave_pitch:
+        description: Heave-pitch binned scatter both ways, Pearson r, and conditional PDFs (fowt.heave_pitch).
+        type: object
+        additionalProperties: false
+        required: [bins, stride]
+        properties:
+          bins: {type: integer, minimum: 1, maximum: 100000, description: Equal intervals of the binned variable.}
+          stride: {type: integer, minimum: 1, description: Pooled samples are every stride-th output sample.}
+          pdf_bins: {type: integer, minimum: 1, maximum: 100000, description: Histogram bins of the conditional PDFs (default bins).}
+          pdf_mode: {enum: [trial, threshold], description: 'Extremes: each trial''s max/min (trial) or the pooled samples beyond the tail quantiles (threshold).'}
+          tail: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.5, description: Tail fraction of pdf_mode threshold.}
+      events:
+        description: Flagged events (fowt.events; every criterion and its reason in docs/events.md). Detection is a checkpoint of the pipeline.
+        type: object
+        additionalProperties: false
+        required: [top_k]
+        properties:
+          top_k: {type: integer, minimum: 1, maximum: 1000, description: At most this many events per category (the highest scores).}
+          criteria:
+            description: fowt.events.EventCriteria; unset fields keep the library defaults.
+            type: object
+            additionalProperties: false
+            properties:
+              envelope_window_s: {type: number, exclusiveMinimum: 0}
+              normal_quantile: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+              anomaly_quantile: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+              merge_gap_s: {type: number, minimum: 0}
+              platform_variables: {type: array, items: {enum: [wind_speed, wave_elevation, surge, surge_velocity, heave, heave_velocity, pitch, pitch_rate, pitch_acceleration, rotor_speed, blade_pitch, tendon_tension]}, minItems: 1, uniqueItems: true}
+              pitch_variables: {type: array, items: {enum: [wind_speed, wave_elevation, surge, surge_velocity, heave, heave_velocity, pitch, pitch_rate, pitch_acceleration, rotor_speed, blade_pitch, tendon_tension]}, minItems: 1, uniqueItems: true}
+              short_max_duration_s: {type: number, exclusiveMinimum: 0}
+              long_min_duration_s: {type: number, exclusiveMinimum: 0}
+              rotor_drop_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+              wind_drop_window_s: {type: number, exclusiveMinimum: 0}
+              wind_drop_sigma: {type: number, exclusiveMinimum: 0}
+              wind_drop_lookback_s: {type: number, minimum: 0}
+              wind_drop_response_s: {type: number, minimum: 0}
+              blade_pitch_tolerance_deg: {type: number, minimum: 0}
+              wind_drop_surge_quantile: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+              surge_quantile: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+              wave_quantile: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+              wave_context_s: {type: number, minimum: 0}
+              quiet_min_duration_s: {type: number, exclusiveMinimum: 0}
+              quiet_input_quantile: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+              quiet_wave_quantile: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+              stats_stride: {type: integer, minimum: 1}
+      spectra:
+        description: Wind and wave amplitude spectra of each flagged event's window against a calm window of the same trial (fowt.spectra).
+        type: object
+        additionalProperties: false
+        required: [categories]
+        properties:
+          categories:
+            description: Event categories whose events get spectra (empty = none).
+            type: array
+            items: {enum: [wind_drop_surge, wave_surge, short_correlated, long_correlated, quiet_pitch]}
+            uniqueItems: true
+          max_frequency_hz: {type: number, exclusiveMinimum: 0, description: Highest frequency stored (Hz).}
+      reruns:
+        description: Controlled re-runs of flagged events with the same wind / the same waves, and the wind-versus-wave verdict (fowt.reruns).
+        type: object
+        additionalProperties: false
+        required: [realizations, categories]
+        properties:
+          realizations: {type: integer, minimum: 1, maximum: 1000, description: R, the members of each random re-run family.}
+          categories:
+            description: Event categories whose events are re-run (empty = none).
+            type: array
+            items: {enum: [wind_drop_surge, wave_surge, short_correlated, long_correlated, quiet_pitch]}
+            uniqueItems: true
+          verdict:
+            description: fowt.reruns.VerdictRule; unset fields keep the library defaults.
+            type: object
+            additionalProperties: false
+            properties:
+              variable: {enum: [wind_speed, wave_elevation, surge, surge_velocity, heave, heave_velocity, pitch, pitch_rate, pitch_acceleration, rotor_speed, blade_pitch, tendon_tension]}
+              envelope_window_s: {type: number, exclusiveMinimum: 0}
+              context_s: {type: number, minimum: 0}
+              baseline_quantile: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+              min_correlation: {type: number, minimum: -1, maximum: 1}
+              min_persistence_ratio: {type: number, minimum: 0}
+              keep_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+              lose_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}

@@ -1,0 +1,33 @@
+# extremes: per-trial maxima and minima of every variable, the co-occurrence table (every channel
+# at each extreme) and GEV fits with bootstrap intervals and "once in N trials" return levels
+# (fowt.extremes). Re-runs when the ensemble or analysis.extremes changes.
+
+
+rule extremes:
+    input:
+        ensemble=ENSEMBLE,
+    output:
+        store=directory(EXTREMES),
+        gev=report(GEV_TABLE, caption=f"{REPORT}/gev_table.rst", category="Extremes"),
+        cooccurrence=COOCCURRENCE,
+        figures=report(
+            directory(f"{FIGURES}/gev"),
+            patterns=["{variable}_{kind}.png"],
+            caption=f"{REPORT}/gev.rst",
+            category="Extremes",
+            subcategory="GEV fits",
+            labels={"variable": "{variable}", "extreme": "{kind}"},
+        ),
+    params:
+        spec=json_param(STUDY.extremes_spec()),
+    log:
+        f"{LOGS}/extremes.log",
+    benchmark:
+        f"{BENCH}/extremes.tsv"
+    resources:
+        mem_mb=2000,
+    conda:
+        ENV
+    shell:
+        "fowt extremes --ensemble {input.ensemble} --spec-json {params.spec:q} --output {output.store}"
+        " --gev {output.gev} --cooccurrence {output.cooccurrence} --figures-dir {output.figures} > {log} 2>&1"

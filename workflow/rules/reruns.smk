@@ -1,0 +1,66 @@
+# reruns: for each flagged event of analysis.reruns.categories, the controlled re-runs (same wind
+# with R new seas and still water; the same waves with R new winds and a constant wind; and the
+# original, which must reproduce the stored trial) integrated in one batch, and the verdict:
+# wind-driven, wave-driven or mixed (fowt.reruns). One job per event (event_reruns), each one
+# process (one numba start-up); `reruns` gathers them into results/reruns.zarr, the verdict
+# table, the summary (how often the paper's conclusion holds) and results/figures/reruns/.
+
+
+rule event_reruns:
+    input:
+        ensemble=ENSEMBLE,
+        rotor=ancient(ROTOR_COPY),
+        events=ancient(EVENTS_TABLE),
+    output:
+        families=[f"{EVENT_DIR}/{{event}}/reruns/{family}.nc" for family in FAMILIES],
+        verdict=f"{EVENT_DIR}/{{event}}/verdict.json",
+        figure=f"{EVENT_DIR}/{{event}}/reruns.png",
+    params:
+        event=event_param,
+        spec=json_param(STUDY.reruns_spec()),
+        folder=lambda wildcards, output: os.path.dirname(output.families[0]),
+    log:
+        f"{LOGS}/event_reruns/{{event}}.log",
+    benchmark:
+        f"{BENCH}/event_reruns/{{event}}.tsv"
+    threads: STUDY.threads
+    conda:
+        ENV
+    shell:
+        "fowt event-reruns --ensemble {input.ensemble} --rotor-table {input.rotor} --event-json {params.event:q}"
+        " --spec-json {params.spec:q} --threads {threads} --output-dir {params.folder}"
+        " --verdict {output.verdict} --figure {output.figure} > {log} 2>&1"
+
+
+rule reruns:
+    input:
+        events=EVENTS_TABLE,
+        criteria=f"{EVENT_DIR}/criteria.json",
+        verdicts=reruns_inputs,
+        families=lambda wildcards: [
+            path.replace("verdict.json", f"reruns/{family}.nc") for path in reruns_inputs(wildcards) for family in FAMILIES
+        ],
+        figures=lambda wildcards: [path.replace("verdict.json", "reruns.png") for path in reruns_inputs(wildcards)],
+    output:
+        store=directory(RERUNS),
+        verdicts=report(VERDICTS, caption=f"{REPORT}/verdicts.rst", category="Re-runs"),
+        summary=report(RERUNS_SUMMARY, caption=f"{REPORT}/reruns_summary.rst", category="Re-runs"),
+        figures=report(
+            directory(f"{FIGURES}/reruns"),
+            patterns=["{event}.png"],
+            caption=f"{REPORT}/reruns.rst",
+            category="Re-runs",
+            labels={"event": "{event}"},
+        ),
+    params:
+        spec=json_param({**STUDY.reruns_spec(), "categories": list(STUDY.reruns.categories)}),
+    log:
+        f"{LOGS}/reruns.log",
+    benchmark:
+        f"{BENCH}/reruns.tsv"
+    conda:
+        ENV
+    shell:
+        "fowt reruns-store --events {input.events} --criteria {input.criteria} --spec-json {params.spec:q}"
+        " --output {output.store} --verdict-table {output.verdicts}"
+        " --summary {output.summary} --figures-dir {output.figures} {input.verdicts} > {log} 2>&1"
