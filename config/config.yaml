@@ -69,7 +69,7 @@ analysis:
     pdf_mode: trial           # PDFs at each trial's max / min (or: threshold, beyond the tail quantiles)
     tail: 0.01                # (pdf_mode threshold only)
   events:                     # flagged events: a checkpoint; at most top_k per category
-    top_k: 10
+    top_k: 5
     criteria:                 # fowt.events.EventCriteria; each default and its reason: docs/events.md §3.3
       envelope_window_s: 50.0           # centred moving-RMS window of the envelopes (s)
       normal_quantile: 0.9              # pooled envelope quantile above which a channel is "elevated"

@@ -99,7 +99,7 @@ def test_config_lists_every_criterion_and_verdict_field_at_the_library_defaults(
         assert analysis[section]["properties"]["categories"]["items"]["enum"] == list(CATEGORIES)
     assert analysis["extremes"]["properties"]["variables"]["items"]["enum"] == list(VARIABLES)
     study = validate_config(DEFAULT, SCHEMA, base_dir=REPO)
-    assert study.events.top_k == 10 and study.events.event_criteria() == EventCriteria()
+    assert study.events.top_k == 5 and study.events.event_criteria() == EventCriteria()
     assert study.reruns.realizations == 5 and study.reruns.categories == ("long_correlated", "quiet_pitch")
     assert study.reruns.verdict_rule() == VerdictRule()
     assert set(study.spectra.categories) == set(CATEGORIES)
