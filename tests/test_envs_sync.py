@@ -70,5 +70,5 @@ def test_every_rule_uses_the_env():
     common = (REPO / "workflow" / "rules" / "common.smk").read_text()
     assert 'ENV = "../../envs/fowt.yaml"' in common
     assert (REPO / "workflow" / "rules" / "../../envs/fowt.yaml").resolve() == ENV_FILE
-    n_rules = len(re.findall(r"^rule \w+:", text, flags=re.MULTILINE))
+    n_rules = len(re.findall(r"^(?:rule|checkpoint) \w+:", text, flags=re.MULTILINE))
     assert text.count("    conda:\n        ENV") == n_rules

@@ -582,17 +582,16 @@ def test_results_open_over_http(base):
 # ----------------------------------------------------------------------------------------------
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="Snakemake bug (snakemake/snakemake#1628): with a checkpoint in the DAG, the DAG is post-processed "
-    "twice and group-components is applied again to the already merged (cached, mutated) group jobs, so "
-    "sim=10 packs up to 100 blocks into one job; needs a profile change (see docs/pipeline.md, SLURM)",
-)
 def test_slurm_profile_groups_simulation_blocks(tmp_path):
+    """The documented first step on a cluster: the simulations up to the ensemble, 10 blocks per job.
+
+    (The whole DAG at once holds the events checkpoint, and Snakemake then applies
+    group-components twice, snakemake/snakemake#1628; docs/pipeline.md, SLURM.)
+    """
     pytest.importorskip("snakemake_executor_plugin_slurm")
     result = snakemake(
         tmp_path, "--workflow-profile", str(REPO / "workflow" / "profiles" / "slurm"), "--dry-run",
-        "--config", "n_trials=40",
+        "--config", "n_trials=40", "--", "results/ensemble.zarr",
     )
     text = result.stdout + result.stderr
     assert text.count("Group job sim") == 2  # 20 blocks, 10 per SLURM job
