@@ -2,7 +2,8 @@
 # dependencies, the same packages and lower bounds as [project].dependencies in pyproject.toml
 # (tests/test_envs_sync.py keeps the two in sync). fowt itself runs from the checkout's src/
 # (the workflow puts it on PYTHONPATH under --sdm conda).
-# conda names differ from PyPI for: matplotlib -> matplotlib-base, snakemake -> snakemake-minimal.
+# conda names differ from PyPI for: matplotlib -> matplotlib-base, snakemake -> snakemake-minimal,
+# dask -> dask-core.
 name: fowt
 channels:
   - conda-forge
@@ -15,6 +16,7 @@ dependencies:
   - numba >=0.60
   - scipy >=1.11
   - xarray >=2024.6
+  - dask-core >=2024.6
   - zarr >=3.0
   - netcdf4 >=1.6
   - pandas >=2.1

@@ -12,7 +12,7 @@ REPO = Path(__file__).resolve().parents[1]
 ENV_FILE = REPO / "envs" / "fowt.yaml"
 
 #: PyPI name -> conda-forge / bioconda name, where they differ.
-CONDA_NAMES = {"matplotlib": "matplotlib-base", "snakemake": "snakemake-minimal"}
+CONDA_NAMES = {"matplotlib": "matplotlib-base", "snakemake": "snakemake-minimal", "dask": "dask-core"}
 #: Packages the environment needs beyond fowt's dependencies.
 ENV_ONLY = {"python", "pip"}
 
