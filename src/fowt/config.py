@@ -849,34 +849,31 @@ def _kd_sweep(section: Mapping[str, Any], run: RunSettings) -> KdSweepSettings:
     return KdSweepSettings(kd_min=kd_min, kd_max=kd_max, kd_count=count, duration_s=duration)
 
 
-def _variable_list(name: str, value: Any, *, allow_empty: bool = False) -> tuple[str, ...]:
-    """A list of output variable names (fowt.variables.VARIABLES), each once."""
+def _name_list(name: str, value: Any, allowed: Sequence[str], what: str, *, allow_empty: bool) -> tuple[str, ...]:
+    """A list of names from ``allowed``, each once (empty only where ``allow_empty``)."""
+    choices = ", ".join(repr(item) for item in allowed)
+    if isinstance(value, str) or not isinstance(value, (list, tuple)) or (not value and not allow_empty):
+        raise _fail(name, value, f"use a {'' if allow_empty else 'non-empty '}list of {what}, each one of {choices}")
+    for i, item in enumerate(value):
+        if item not in allowed:
+            raise _fail(f"{name}[{i}]", item, f"use one of {choices}")
+    if len(set(value)) != len(value):
+        raise _fail(name, list(value), f"name each of the {what} once")
+    return tuple(value)
+
+
+def _variable_list(name: str, value: Any) -> tuple[str, ...]:
+    """A non-empty list of output variable names (fowt.variables.VARIABLES), each once."""
     from .variables import VARIABLES
 
-    allowed = ", ".join(VARIABLES)
-    if isinstance(value, str) or not isinstance(value, (list, tuple)) or (not value and not allow_empty):
-        raise _fail(name, value, f"use a {'' if allow_empty else 'non-empty '}list of output variables ({allowed})")
-    for i, item in enumerate(value):
-        if item not in VARIABLES:
-            raise _fail(f"{name}[{i}]", item, f"use one of {allowed}")
-    if len(set(value)) != len(value):
-        raise _fail(name, list(value), "name each variable once")
-    return tuple(value)
+    return _name_list(name, value, tuple(VARIABLES), "output variables", allow_empty=False)
 
 
 def _category_list(name: str, value: Any) -> tuple[str, ...]:
     """A list of event categories (fowt.events.CATEGORIES), each once; empty = none."""
     from .events import CATEGORIES
 
-    allowed = ", ".join(repr(c) for c in CATEGORIES)
-    if isinstance(value, str) or not isinstance(value, (list, tuple)):
-        raise _fail(name, value, f"use a list of event categories, each one of {allowed} (empty = none)")
-    for i, item in enumerate(value):
-        if item not in CATEGORIES:
-            raise _fail(f"{name}[{i}]", item, f"use one of {allowed}")
-    if len(set(value)) != len(value):
-        raise _fail(name, list(value), "name each category once")
-    return tuple(value)
+    return _name_list(name, value, tuple(CATEGORIES), "event categories", allow_empty=True)
 
 
 def _library_error(prefix: str, library: str, exc: FowtInputError) -> FowtInputError:
