@@ -31,10 +31,7 @@ import contextlib
 import json
 import os
 import shutil
-import socket
 import statistics
-import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -221,38 +218,6 @@ def server_side(folder: Path, block_size: int, n_trials: int) -> dict[str, float
 # ----------------------------------------------------------------------------------------------
 
 
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-@contextlib.contextmanager
-def serve(folder: Path, port: int):
-    panel = Path(sys.executable).with_name("panel")
-    cmd = [
-        str(panel) if panel.exists() else "panel", "serve", str(REPO / "dashboard" / "app.py"),
-        "--address", "127.0.0.1", "--port", str(port), "--allow-websocket-origin", f"127.0.0.1:{port}",
-        "--args", str(folder),
-    ]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=REPO)
-    try:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            with contextlib.suppress(OSError), socket.create_connection(("127.0.0.1", port), timeout=0.5):
-                break
-            if proc.poll() is not None:
-                raise RuntimeError(f"panel serve exited: {proc.stdout.read() if proc.stdout else ''}")
-            time.sleep(0.2)
-        yield f"http://127.0.0.1:{port}/app"
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-
-
 RENDERED_JS = """(trial) => {
   if (!window.Bokeh || Bokeh.documents.length === 0) return false;
   const doc = Bokeh.documents[0];
@@ -267,8 +232,9 @@ def browser_side(folder: Path, block_size: int, n_trials: int) -> dict[str, floa
     from playwright.sync_api import sync_playwright
 
     out: dict[str, float] = {}
-    port = free_port()
-    with serve(folder, port) as url, sync_playwright() as p:
+    from fowt.dashboard import serve_dashboard
+
+    with serve_dashboard(folder, OUTPUT / "panel-serve.log") as url, sync_playwright() as p:
         browser = p.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)
         try:
             for label in ("cold", "warm"):

@@ -13,9 +13,6 @@ installs it; ``apt-get install chromium``); skipped otherwise.
 from __future__ import annotations
 
 import contextlib
-import os
-import socket
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -41,7 +38,7 @@ pytest.importorskip("panel", reason="needs panel (pip install -e '.[dashboard]')
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from test_dashboard import EVENT_ROWS, display_window, make_results
 
-from fowt import store
+from fowt import dashboard, store
 
 # True once every trajectory panel in the page holds trial `trial` (any trial if null) and
 # Bokeh has finished drawing.
@@ -59,46 +56,15 @@ VALUES = """([name]) => {
 }"""
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 @contextlib.contextmanager
 def serve(results: Path):
-    """``panel serve dashboard/app.py --args RESULTS`` on a free 127.0.0.1 port; yields the page URL."""
-    port = _free_port()
-    panel = Path(sys.executable).with_name("panel")
-    cmd = [
-        str(panel) if panel.exists() else "panel", "serve", str(REPO / "dashboard" / "app.py"),
-        "--address", "127.0.0.1", "--port", str(port), "--allow-websocket-origin", f"127.0.0.1:{port}",
-        "--args", str(results),
-    ]
-    log = (ARTIFACTS / f"panel-serve-{port}.log")
-    ARTIFACTS.mkdir(parents=True, exist_ok=True)
-    with open(log, "w") as out:
-        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, cwd=REPO, env={**os.environ, "BOKEH_LOG_LEVEL": "info"})
-    try:
-        deadline = time.monotonic() + 60
-        while True:
-            with contextlib.suppress(OSError), socket.create_connection(("127.0.0.1", port), timeout=0.5):
-                break
-            if proc.poll() is not None or time.monotonic() > deadline:
-                pytest.fail(f"panel serve did not start: {log.read_text()[-2000:]}")
-            time.sleep(0.2)
-        yield f"http://127.0.0.1:{port}/app"
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-        text = log.read_text() if log.exists() else ""
-        # the server log is kept as an artifact; a traceback in it is a failure (the page must
-        # turn every problem into words)
-        assert "Traceback" not in text, f"the dashboard server logged a traceback (see {log}):\n{text[-3000:]}"
+    """The dashboard on a free port; its server log is kept as an artifact, and a traceback in it
+    fails the test (the page must turn every problem into words)."""
+    log = ARTIFACTS / f"panel-serve-{results.name}-{time.time_ns()}.log"
+    with dashboard.serve_dashboard(results, log) as address:
+        yield address
+    text = log.read_text()
+    assert "Traceback" not in text, f"the dashboard server logged a traceback (see {log}):\n{text[-3000:]}"
 
 
 @pytest.fixture(scope="module")
