@@ -206,14 +206,14 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         ds = simulate_trials(range(args.trials), root, physics=physics, environment=environment, run=run,
                              rotor_table=table, wave_phases=args.wave_phases, threads=args.threads, progress=progress)
     else:
-        from .simulate import trial_wave_field, trial_wind_mps
         from .seeds import seed_table
+        from .simulate import trial_seas, trial_winds_mps
 
         seeds = seed_table(root, range(args.trials))
         if wind is None:
-            wind = np.stack([trial_wind_mps(s, environment, run) for s in seeds["wind_seed"]])
+            wind = trial_winds_mps(seeds["wind_seed"], environment, run)
         if sea is None:
-            sea = [trial_wave_field(s, physics, environment, args.wave_phases) for s in seeds["wave_seed"]]
+            sea = trial_seas(seeds["wave_seed"], physics, environment, args.wave_phases)
         ds = simulate_series(wind, sea, physics=physics, run=run, rotor_table=table, threads=args.threads,
                              progress=progress)
         ds.attrs["seed_root"] = root

@@ -49,6 +49,20 @@ def trial_wave_field(wave_seed: int, physics: Physics, environment: Environment,
     return wv.make_wave_field(physics, environment.wave_wind_mps, phases)
 
 
+def trial_winds_mps(wind_seeds: Sequence[int], environment: Environment, run: RunSettings) -> np.ndarray:
+    """The hub wind of several trials, (n_trials, n_steps + 1), one row per wind seed."""
+    if not len(wind_seeds):
+        return np.empty((0, run.n_steps + 1))
+    return np.stack([trial_wind_mps(s, environment, run) for s in wind_seeds])
+
+
+def trial_seas(
+    wave_seeds: Sequence[int], physics: Physics, environment: Environment, wave_phases: str
+) -> list[wv.WaveField]:
+    """The sea of several trials, one per wave seed."""
+    return [trial_wave_field(s, physics, environment, wave_phases) for s in wave_seeds]
+
+
 def simulate_series(
     wind_mps: np.ndarray,
     waves: Sequence[wv.WaveField | None],
@@ -97,10 +111,8 @@ def simulate_trials(
 ) -> xr.Dataset:
     """Stochastic trials: trial i's wind and waves come from (root_seed, i) alone (:mod:`fowt.seeds`)."""
     table = sd.seed_table(root_seed, trials)
-    wind = np.stack([trial_wind_mps(s, environment, run) for s in table["wind_seed"]]) if len(trials) else np.empty(
-        (0, run.n_steps + 1)
-    )
-    waves = [trial_wave_field(s, physics, environment, wave_phases) for s in table["wave_seed"]]
+    wind = trial_winds_mps(table["wind_seed"], environment, run)
+    waves = trial_seas(table["wave_seed"], physics, environment, wave_phases)
     ds = simulate_series(
         wind, waves, physics=physics, run=run, rotor_table=rotor_table, trials=table["trial"],
         threads=threads, progress=progress,
