@@ -22,7 +22,7 @@ from fowt.outputs import to_dataset
 from fowt.rotor import default_rotor_table
 from fowt.scenario import Environment, RunSettings
 from fowt.seeds import seed_table
-from fowt.simulate import output_times_s, trial_wave_field, trial_wind_mps
+from fowt.simulate import output_times_s, trial_seas, trial_winds_mps
 
 N_STUDY = 10_000
 
@@ -40,8 +40,8 @@ def bench(physics_name: str, n: int) -> None:
     environment = Environment()
     seeds = seed_table(0, range(n))
     start = time.perf_counter()
-    wind = np.stack([trial_wind_mps(s, environment, run) for s in seeds["wind_seed"]])
-    seas = [trial_wave_field(s, physics, environment, "seedsequence") for s in seeds["wave_seed"]]
+    wind = trial_winds_mps(seeds["wind_seed"], environment, run)
+    seas = trial_seas(seeds["wave_seed"], physics, environment, "seedsequence")
     synth = time.perf_counter() - start
     integ.integrate(physics, table, RunSettings(duration_s=1.0, spin_up_s=0.0), wind[:1], seas[:1])
     one = _timed(lambda: integ.integrate(physics, table, run, wind, seas, threads=1)) / n
