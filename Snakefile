@@ -23,12 +23,12 @@ from fowt.errors import FowtInputError
 # --config values are merged on top of it (later wins, mappings merge key by key, as Snakemake
 # merges config files). Loaded here rather than with `configfile:` so that a bad config gives
 # exactly one line of output.
-DEFAULT_CONFIG = Path(workflow.basedir) / "config" / "config.yaml"
+DEFAULT_CONFIG = Path(workflow.basedir) / "config" / "config.yaml"  # = fowt.config.default_config_path()
 config.update(fowt.config.merge_config(yaml.safe_load(DEFAULT_CONFIG.read_text(encoding="utf-8")), config))
 
 # Validate every field (JSON schema, then the consistency checks) before any job is planned:
 # one line naming the field and what is allowed, exit status 2, nothing in results/ touched.
-SCHEMA = Path(workflow.basedir) / "workflow" / "schemas" / "config.schema.yaml"
+SCHEMA = fowt.config.default_schema_path()
 try:
     STUDY = fowt.config.validate_config(config, yaml.safe_load(SCHEMA.read_text(encoding="utf-8")))
 except FowtInputError as exc:

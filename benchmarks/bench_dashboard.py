@@ -232,7 +232,7 @@ def browser_side(folder: Path, block_size: int, n_trials: int) -> dict[str, floa
     from playwright.sync_api import sync_playwright
 
     out: dict[str, float] = {}
-    from fowt.dashboard import serve_dashboard
+    from fowt.dashboard_server import serve_dashboard
 
     with serve_dashboard(folder, OUTPUT / "panel-serve.log") as url, sync_playwright() as p:
         browser = p.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)

@@ -2,8 +2,8 @@
 # dependencies, the same packages and lower bounds as [project].dependencies in pyproject.toml
 # (tests/test_envs_sync.py keeps the two in sync). fowt itself runs from the checkout's src/
 # (the workflow puts it on PYTHONPATH under --sdm conda).
-# conda names differ from PyPI for: matplotlib -> matplotlib-base, snakemake -> snakemake-minimal,
-# dask -> dask-core.
+# conda names differ from PyPI for: matplotlib -> matplotlib-base, dask -> dask-core. Snakemake
+# itself is not needed inside the rules' environment.
 name: fowt
 channels:
   - conda-forge
@@ -14,8 +14,9 @@ dependencies:
   - pip
   - numpy >=1.26
   - numba >=0.60
+  - llvmlite >=0.43
   - scipy >=1.11
-  - xarray >=2024.6
+  - xarray >=2024.10
   - dask-core >=2024.6
   - zarr >=3.0
   - netcdf4 >=1.6
@@ -25,7 +26,3 @@ dependencies:
   - pyyaml >=6.0
   - jsonschema >=4.20
   - pystac >=1.10
-  - fsspec >=2024.6
-  - aiohttp >=3.9
-  - requests >=2.31
-  - snakemake-minimal >=9.0

@@ -13,9 +13,10 @@ import yaml
 from fowt import config as cfg
 from fowt.errors import FowtInputError
 from fowt.presets import Physics
+from fowt.rotor_sources import BUNDLED_TABLES, RotorSource
 
 REPO = Path(__file__).resolve().parents[1]
-SCHEMA = yaml.safe_load((REPO / "workflow" / "schemas" / "config.schema.yaml").read_text())
+SCHEMA = yaml.safe_load((REPO / "src" / "fowt" / "data" / "config.schema.yaml").read_text())
 DEFAULT = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
 
 
@@ -59,12 +60,15 @@ def test_variants_validate_and_are_small(name):
     assert study.n_trials * study.run.n_steps <= 40 * 8000
 
 
-def test_bundled_rotor_table_names_match_fowt_rotor():
-    from fowt import rotor
-
-    assert cfg.BUNDLED_ROTOR_FILE == rotor.BUNDLED_TABLE_FILE
-    assert cfg.BUNDLED_ROTOR_LABEL == rotor.BUNDLED_TABLE_SOURCE
-    assert cfg.RotorSource(None, "").file().is_file()
+def test_the_paper_study_uses_the_bundled_aerodyn_table_by_default():
+    study = cfg.validate_config(DEFAULT, SCHEMA, base_dir=REPO)
+    assert DEFAULT["rotor_table"] == "aerodyn"
+    assert study.rotor == RotorSource("aerodyn", None, BUNDLED_TABLES["aerodyn"].sha256)
+    without = {k: v for k, v in DEFAULT.items() if k != "rotor_table"}
+    assert cfg.validate_config(without, SCHEMA, base_dir=REPO).rotor == study.rotor
+    rosco = cfg.validate_config(with_(DEFAULT, rotor_table="rosco"), SCHEMA, base_dir=REPO)
+    assert rosco.rotor.label == "rosco (bundled Cp_Ct_Cq.NREL5MW.txt)" and rosco.rotor.license == "Apache-2.0"
+    assert rosco.simulation_hash != study.simulation_hash
 
 
 def test_schema_lists_every_physics_setting():
@@ -131,8 +135,8 @@ def test_simulation_hash_uses_resolved_physics_and_int_float_spelling_does_not_m
 
 
 def test_rotor_table_is_hashed_by_content_not_path(tmp_path):
-    bundled = cfg.RotorSource(None, "").file()
-    copy = tmp_path / "table.txt"
+    bundled = RotorSource.resolve("aerodyn").file()
+    copy = tmp_path / "table.nc"
     copy.write_bytes(bundled.read_bytes())
     base = cfg.validate_config(variant("ci.yaml"), SCHEMA, base_dir=REPO)
     moved = cfg.validate_config(with_(variant("ci.yaml"), rotor_table=str(copy)), SCHEMA, base_dir=REPO)
@@ -202,6 +206,8 @@ BAD = [
     ({"analysis.other": {}}, "unknown key 'other'"),
     ({"rotor_table": "no/such/table.nc"}, "rotor_table: 'no/such/table.nc'"),
     ({"rotor_table": "table.csv"}, "rotor_table: 'table.csv'"),
+    ({"rotor_table": None}, "rotor_table: null"),
+    ({"rotor_table": "bundled"}, "rotor_table: 'bundled' is not allowed; use 'aerodyn' or 'rosco'"),
 ]
 
 

@@ -38,7 +38,7 @@ pytest.importorskip("panel", reason="needs panel (pip install -e '.[dashboard]')
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from test_dashboard import EVENT_ROWS, display_window, make_results
 
-from fowt import dashboard, store
+from fowt import dashboard_server, store
 
 # True once every trajectory panel in the page holds trial `trial` (any trial if null) and
 # Bokeh has finished drawing.
@@ -61,7 +61,7 @@ def serve(results: Path):
     """The dashboard on a free port; its server log is kept as an artifact, and a traceback in it
     fails the test (the page must turn every problem into words)."""
     log = ARTIFACTS / f"panel-serve-{results.name}-{time.time_ns()}.log"
-    with dashboard.serve_dashboard(results, log) as address:
+    with dashboard_server.serve_dashboard(results, log) as address:
         yield address
     text = log.read_text()
     assert "Traceback" not in text, f"the dashboard server logged a traceback (see {log}):\n{text[-3000:]}"

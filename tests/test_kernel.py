@@ -284,8 +284,9 @@ def test_pitch_acceleration_switch():
     paper = simulate_series(inputs, [None], physics=presets.PAPER, run=run, rotor_table=table)
     diff = np.diff(paper.pitch_rate.values[0])
     np.testing.assert_array_equal(paper.pitch_acceleration.values[0], np.append(diff, diff[-1]))
-    fixed = simulate_series(inputs, [None], physics=presets.PAPER.replace(pitch_acceleration_per_sample=False),
-                            run=run, rotor_table=table)
+    # Bilinear lookup keeps the forces smooth, so that central differences can follow them.
+    smooth = presets.PAPER.replace(pitch_acceleration_per_sample=False, nearest_lookup=False)
+    fixed = simulate_series(inputs, [None], physics=smooth, run=run, rotor_table=table)
     per_second = np.gradient(fixed.pitch_rate.values[0], run.output_dt_s)
     assert fixed.pitch_acceleration.attrs["units"] == "degree s-2"
     error = np.abs(fixed.pitch_acceleration.values[0] - per_second)[1:-1]

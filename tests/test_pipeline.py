@@ -41,8 +41,10 @@ import xarray as xr
 import yaml
 
 from fowt import store
+from fowt.rotor_sources import BUNDLED_TABLES
 
 REPO = Path(__file__).resolve().parents[1]
+BARE_PATH = "/usr/bin:/bin"
 CI_CONFIG = REPO / "config" / "ci.yaml"
 VARIABLES = (
     "wind_speed", "wave_elevation", "surge", "surge_velocity", "heave", "heave_velocity",
@@ -72,14 +74,15 @@ def ci_study(*changes: dict):
     merged = cfg.merge_config(yaml.safe_load((REPO / "config" / "config.yaml").read_text()), yaml.safe_load(CI_CONFIG.read_text()))
     for change in changes:
         merged = cfg.merge_config(merged, change)
-    schema = yaml.safe_load((REPO / "workflow" / "schemas" / "config.schema.yaml").read_text())
+    schema = yaml.safe_load((REPO / "src" / "fowt" / "data" / "config.schema.yaml").read_text())
     return cfg.validate_config(merged, schema, base_dir=REPO)
 
 
 def _env() -> dict[str, str]:
-    env = dict(os.environ)
-    if shutil.which("fowt") is None:  # use the fowt beside the Python running the tests
-        env["PATH"] = os.pathsep.join([str(Path(sys.executable).parent), env.get("PATH", "")])
+    """The environment of a bare shell: only the system's PATH, no venv on it, so a rule that
+    needed the caller's PATH to find ``fowt`` fails here as it would for a user."""
+    env = {key: value for key, value in os.environ.items() if key not in ("VIRTUAL_ENV", "PYTHONPATH")}
+    env["PATH"] = BARE_PATH
     env.setdefault("NUMBA_NUM_THREADS", "2")
     return env
 
@@ -294,6 +297,16 @@ def test_end_to_end(base):
     ensemble_item = items["ensemble"][1]["properties"]
     assert ensemble_item["fowt:config_hash"] == ens.attrs["config_hash"]
     assert ensemble_item["fowt:physics_preset"] == "paper" and ensemble_item["fowt:seed_root"] == 2024
+    # the paper study's default rotor table is the bundled AeroDyn one, and its provenance is recorded
+    aerodyn = BUNDLED_TABLES["aerodyn"]
+    provenance = {"rotor_table": "aerodyn (bundled Betti_NREL_5MW.nc)", "rotor_table_sha256": aerodyn.sha256,
+                  "rotor_table_license": "BSD-2-Clause"}
+    for key, value in provenance.items():
+        assert ens.attrs[key] == value == ensemble_item[f"fowt:{key}"], key
+        assert store.open_product(results, "steady").attrs[key] == value, key
+    copies = list((results / "inputs").glob("rotor-*"))
+    assert [p.name for p in copies] == [f"rotor-{aerodyn.sha256[:16]}.nc"]
+    assert copies[0].read_bytes() == aerodyn.path().read_bytes()
     assert items["bands"][1]["properties"]["fowt:stage_settings"] == {"percentiles": study["analysis"]["bands"]["percentiles"]}
     assert catalog["fowt:study"]["n_trials"] == n_trials
 
@@ -308,6 +321,23 @@ def test_end_to_end(base):
     assert len(list((base / "logs" / "benchmarks").rglob("*.tsv"))) == 9 + n_trials // block_size + 6 + per_event
     assert planned_jobs(base) == Counter()
     assert not list((results / "blocks").rglob("*.tmp-*"))
+
+
+def test_dev_runs_rules_from_a_bare_shell(tmp_path):
+    """The README's entry point, ``./dev study``, from ``env -i PATH=/usr/bin:/bin``: its rules find ``fowt``."""
+    if Path(sys.prefix).resolve() != (REPO / ".venv").resolve():
+        pytest.skip("./dev uses the checkout's .venv; these tests run in another environment")
+    workdir = tmp_path / "study"
+    result = subprocess.run(
+        ["env", "-i", f"PATH={BARE_PATH}", f"HOME={tmp_path}", str(REPO / "dev"), "study",
+         "results/seeds.csv", f"results/inputs/rotor-{BUNDLED_TABLES['aerodyn'].sha256[:16]}.nc",
+         "--directory", str(workdir), "--configfile", str(CI_CONFIG)],
+        capture_output=True, text=True, timeout=300, check=False,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    assert "fowt: running the full study: snakemake -c2" in result.stderr
+    assert (workdir / "results" / "seeds.csv").read_text().startswith("trial,wind_seed,wave_seed\n")
+    assert "command not found" not in (workdir / "logs" / "seeds.log").read_text()
 
 
 # ----------------------------------------------------------------------------------------------
@@ -414,9 +444,9 @@ def test_simulation_change_resimulates(work, tmp_path, change, expected):
 def test_snakemake_triggers_do_not_resimulate(work, tmp_path):
     results = work / "results"
     # the same rotor table under another name: copied again, simulations kept
-    table = work / "my-table.txt"
+    table = work / "my-table.nc"
     shutil.copyfile(next((results / "inputs").iterdir()), table)
-    moved = override(tmp_path, "moved", {"rotor_table": "my-table.txt"})
+    moved = override(tmp_path, "moved", {"rotor_table": "my-table.nc"})
     jobs = planned_jobs(work, extra_configs=(moved,))
     assert "simulate_block" not in jobs and "ensemble" not in jobs
     assert set(jobs) <= {"rotor_table", "simulation_spec", "steady", "kd_sweep", "catalog", "all"}

@@ -49,7 +49,7 @@ from fowt.reruns import FAMILIES, VerdictRule
 from fowt.stages import EVENT_ID_PATTERN, event_id, seconds_tag
 from fowt.variables import VARIABLES
 
-SCHEMA = yaml.safe_load((REPO / "workflow" / "schemas" / "config.schema.yaml").read_text())
+SCHEMA = yaml.safe_load((REPO / "src" / "fowt" / "data" / "config.schema.yaml").read_text())
 DEFAULT = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
 PER_EVENT_STAGES = {"event_spectra", "event_reruns"}
 SIMULATION_STAGES = {"simulate_block", "simulation_spec", "ensemble", "seeds"}

@@ -9,13 +9,15 @@ import numpy as np
 import pytest
 
 from fowt.errors import FowtInputError
+from fowt import rotor_sources
 from fowt.rotor import (
-    BUNDLED_TABLE_SOURCE,
     RotorTable,
+    bundled_rotor_table,
     default_rotor_table,
     load_rotor_table,
     lookup_bilinear,
     lookup_nearest,
+    rotor_table,
 )
 
 ROTOR_RADIUS_M = 63.0
@@ -93,16 +95,54 @@ def test_aerodyn_decimals_differ_from_raw_float32(aerodyn, aerodyn_table_path):
 
 def test_is_fine(aerodyn):
     assert aerodyn.is_fine
-    assert not default_rotor_table().is_fine
+    assert not bundled_rotor_table("rosco").is_fine
 
 
-# --- bundled ROSCO table ----------------------------------------------------------------------
+# --- bundled tables ---------------------------------------------------------------------------
+
+
+def test_default_table_is_the_bundled_aerodyn_table_identical_to_the_authors(aerodyn):
+    table = default_rotor_table()
+    assert table is bundled_rotor_table("aerodyn")
+    assert table.source == "aerodyn (bundled Betti_NREL_5MW.nc)"
+    assert table.is_fine
+    for name in ("tsr", "pitch_deg", "cp", "ct"):
+        np.testing.assert_array_equal(getattr(table, name), getattr(aerodyn, name))
+
+
+def test_bundled_tables_carry_checksum_license_and_provenance():
+    assert rotor_sources.DEFAULT_ROTOR_TABLE == "aerodyn"
+    for name, bundled in rotor_sources.BUNDLED_TABLES.items():
+        assert rotor_sources.file_sha256(bundled.path()) == bundled.sha256
+        assert bundled.license in ("BSD-2-Clause", "Apache-2.0") and bundled.provenance
+        source = rotor_sources.RotorSource.resolve(name)
+        assert source.provenance() == {"rotor_table": f"{name} (bundled {bundled.file})",
+                                       "rotor_table_sha256": bundled.sha256, "rotor_table_license": bundled.license}
+    license_text = (rotor_sources.BUNDLED_TABLES["aerodyn"].path().parent / "LICENSE.Betti_NREL_5MW.txt").read_text()
+    assert "BSD 2-Clause License" in license_text and "Copyright (c) 2023, Matt Norman" in license_text
+
+
+def test_a_damaged_bundled_table_is_refused(tmp_path, monkeypatch):
+    bundled = rotor_sources.BUNDLED_TABLES["rosco"]
+    damaged = tmp_path / "fowt" / "data" / bundled.file
+    damaged.parent.mkdir(parents=True)
+    damaged.write_bytes(bundled.path().read_bytes() + b"\n")
+    monkeypatch.setattr(rotor_sources.resources, "files", lambda package: tmp_path / package)
+    with pytest.raises(FowtInputError, match=r"rotor table rosco: the bundled file .* has SHA-256 .*; reinstall fowt"):
+        bundled.path()
+
+
+def test_rotor_table_by_name_or_path(aerodyn_table_path):
+    assert rotor_table("rosco") is bundled_rotor_table("rosco")
+    np.testing.assert_array_equal(rotor_table(aerodyn_table_path).cp, default_rotor_table().cp)
+    with pytest.raises(FowtInputError, match=r"'foo' is not allowed; use 'aerodyn' or 'rosco' \(bundled\)"):
+        rotor_table("foo")
 
 
 def test_bundled_rosco_table():
-    table = default_rotor_table()
-    assert table is default_rotor_table()
-    assert table.source == BUNDLED_TABLE_SOURCE
+    table = bundled_rotor_table("rosco")
+    assert table is bundled_rotor_table("rosco")
+    assert table.source == "rosco (bundled Cp_Ct_Cq.NREL5MW.txt)"
     assert table.cp.shape == table.ct.shape == (26, 36)
     np.testing.assert_array_equal(table.tsr, np.arange(26) * 0.5 + 2.0)
     np.testing.assert_array_equal(table.pitch_deg, np.arange(-5.0, 31.0))
@@ -117,7 +157,7 @@ def test_bundled_rosco_table():
 
 
 def test_load_rosco_file_matches_bundled(tmp_path):
-    table = default_rotor_table()
+    table = bundled_rotor_table("rosco")
     copy = tmp_path / "Cp_Ct_Cq.copy.txt"
     copy.write_text(_rosco_text(table.tsr, table.pitch_deg, table.cp, table.ct))
     loaded = load_rotor_table(copy)

@@ -100,6 +100,7 @@ PROVENANCE_KEYS = (
     "physics_settings",
     "rotor_table",
     "rotor_table_sha256",
+    "rotor_table_license",
     "wave_phases",
     "n_trials",
     "block_size",

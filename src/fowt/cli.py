@@ -1,4 +1,4 @@
-"""The ``fowt`` command line: ``fowt simulate`` and the pipeline's stage commands."""
+"""The ``fowt`` command line: ``fowt simulate``, ``fowt dashboard`` and the pipeline's stage commands."""
 
 from __future__ import annotations
 
@@ -12,10 +12,11 @@ from pathlib import Path
 
 import numpy as np
 
-from . import stages
+from . import dashboard_server, stages
 from .errors import FowtInputError
 from .presets import PRESETS, QUIRK_SWITCHES, Physics, preset
-from .rotor import RotorTable, default_rotor_table, load_rotor_table
+from .rotor import rotor_table
+from .rotor_sources import DEFAULT_ROTOR_TABLE
 from .scenario import TURBULENCE_CLASSES, WIND_MODELS, Environment, RunSettings
 from .seeds import check_root_seed, stream_rng
 from .waves import PHASE_METHODS, legacy_phases_rad, make_wave_field, stream_phases_rad
@@ -47,8 +48,10 @@ def _simulate_parser(subparsers: argparse._SubParsersAction) -> None:
     physics.add_argument("--set", action="append", default=[], metavar="SWITCH=BOOL",
                          help=f"turn one quirk switch on or off, e.g. --set nearest_lookup=false; switches: "
                               f"{', '.join(QUIRK_SWITCHES)} (repeatable)")
-    physics.add_argument("--rotor-table", type=Path, metavar="PATH",
-                         help="C_p/C_t table: ROSCO Cp_Ct_Cq.*.txt or the netCDF layout (default: the bundled ROSCO NREL-5MW table)")
+    physics.add_argument("--rotor-table", default=DEFAULT_ROTOR_TABLE, metavar="NAME|PATH",
+                         help="C_p/C_t table: 'aerodyn' (bundled, the authors' AeroDyn table), 'rosco' (bundled, "
+                              "ROSCO's NREL-5MW table) or the path of a ROSCO Cp_Ct_Cq.*.txt or netCDF (AeroDyn layout) "
+                              "file (default: %(default)s)")
     physics.add_argument("--fixed-blade-pitch", type=float, metavar="DEG",
                          help="hold the blade pitch at DEG degrees (controller off)")
     physics.add_argument("--generator-torque", type=float, metavar="NM",
@@ -119,10 +122,6 @@ def physics_from_args(args: argparse.Namespace) -> Physics:
             raise FowtInputError(f"--generator-torque: {args.generator_torque!r} is not allowed; use a finite N·m >= 0")
         changes["generator_torque_nm"] = args.generator_torque
     return preset(args.physics, **changes)
-
-
-def _rotor_table(path: Path | None) -> RotorTable:
-    return default_rotor_table() if path is None else load_rotor_table(path)
 
 
 def _wind_inputs(args: argparse.Namespace, environment: Environment, run: RunSettings) -> np.ndarray | None:
@@ -197,7 +196,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         wave_reference_wind_mps=args.wave_reference_wind,
     )
     physics = physics_from_args(args)
-    table = _rotor_table(args.rotor_table)
+    try:
+        table = rotor_table(args.rotor_table)
+    except FowtInputError as exc:
+        raise FowtInputError(f"--rotor-table: {exc}") from None
     root = check_root_seed(args.seed)
     wind = _wind_inputs(args, environment, run)
     sea = _sea(args, physics, environment)
@@ -223,6 +225,67 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _dashboard_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "dashboard",
+        help="serve the dashboard of a results folder (http://localhost:5006/dashboard_app)",
+        description="Serve the Panel dashboard of a results folder: every trial against the ensemble, "
+                    "the flagged events with their spectra and re-runs, the distributions.",
+    )
+    p.add_argument("results", nargs="?", type=Path, default=Path("results"),
+                   help="the pipeline's results folder (default: ./results)")
+    p.add_argument("--port", type=int, default=dashboard_server.DEFAULT_PORT, help="port (default: %(default)s)")
+    p.add_argument("--address", help="address to listen on (default: Panel's, localhost)")
+    p.add_argument("--show", action="store_true", help="open the page in a browser")
+    p.set_defaults(func=_dashboard)
+
+
+def _dashboard(args: argparse.Namespace) -> int:
+    if not 0 < args.port < 65536:
+        raise FowtInputError(f"--port: {args.port} is not allowed; use a port from 1 to 65535")
+    command = dashboard_server.panel_serve_command(args.results, port=args.port, address=args.address, show=args.show)
+    sys.stdout.flush()
+    # The server replaces this process, so a signal to `fowt dashboard` reaches Panel itself.
+    os.execv(command[0], command)
+
+
+def _compare_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "compare",
+        help="compare two studies of the same trials: band statistics and paired differences",
+        description="Compare the ensembles of two studies run with the same seeds (e.g. two rotor tables): per "
+                    "channel the time-mean median, 12.5-87.5 %% band width and min-max envelope across trials, "
+                    "their relative difference and its paired bootstrap interval (fowt.compare).",
+    )
+    p.add_argument("a", help="the reference study: its results folder, URL or ensemble.zarr")
+    p.add_argument("b", help="the other study")
+    p.add_argument("--names", nargs=2, metavar=("A", "B"), help="the studies' names (default: their rotor tables)")
+    p.add_argument("--output", type=Path, required=True, help="the table (.csv)")
+    p.add_argument("--figure", type=Path, help="the figure (.png, .pdf or .svg)")
+    p.add_argument("--n-boot", type=int, default=200, help="bootstrap resamples of the trials (default: %(default)s)")
+    p.add_argument("--stride", type=int, default=10,
+                   help="time samples thinned to every N-th inside the bootstrap (default: %(default)s)")
+    p.set_defaults(func=_compare)
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from .compare import compare_ensembles
+    from .store import open_ensemble, write_text_atomic
+
+    if args.output.suffix.lower() != ".csv":
+        raise FowtInputError(f"--output: {str(args.output)!r} is not allowed; use a .csv file")
+    a, b = open_ensemble(args.a), open_ensemble(args.b)
+    names = tuple(args.names) if args.names else (str(a.attrs.get("rotor_table", "a")), str(b.attrs.get("rotor_table", "b")))
+    table = compare_ensembles(a.load(), b.load(), names, n_boot=args.n_boot, stride=args.stride)
+    write_text_atomic(args.output, table.to_csv(index=False, float_format="%.6g"))
+    if args.figure is not None:
+        from .compare_figures import plot_comparison
+
+        plot_comparison(table, args.figure)
+    print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(
         prog="fowt",
@@ -231,6 +294,8 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
                                        parser_class=OneLineParser)
     _simulate_parser(subparsers)
+    _dashboard_parser(subparsers)
+    _compare_parser(subparsers)
     stages.register(subparsers)
     return parser
 

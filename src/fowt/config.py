@@ -4,7 +4,7 @@ This module is YAML-free: it takes the config as a plain ``dict`` (what Snakemak
 YAML loader gives) and returns a :class:`StudyConfig`. Validation has two layers, both run before
 any job starts:
 
-1. the JSON schema (``workflow/schemas/config.schema.yaml``): keys, types and ranges;
+1. the JSON schema (``fowt/data/config.schema.yaml``, :func:`default_schema_path`): keys, types and ranges;
 2. Python checks: values that must agree with each other (spin-up shorter than the run, a stride
    shorter than the output series, ...), physics overrides against :class:`~fowt.presets.Physics`
    and the rotor table file; the rare-event analyses' settings through the library's own
@@ -40,6 +40,7 @@ import numpy as np
 
 from .errors import FowtInputError
 from .presets import Physics, preset
+from .rotor_sources import DEFAULT_ROTOR_TABLE, ROTOR_TABLE_CHOICES, RotorSource
 from .scenario import TURBULENCE_CLASSES, WIND_MODELS, Environment, RunSettings
 
 #: Bumped when the on-disk layout of a simulation block changes, so old blocks are not reused.
@@ -47,15 +48,17 @@ BLOCK_FORMAT = 1
 #: Characters of the hex digest used in paths.
 HASH_LENGTH = 16
 MAX_TRIALS = 1_000_000
-BUNDLED_ROTOR_FILE = "Cp_Ct_Cq.NREL5MW.txt"  # = fowt.rotor.BUNDLED_TABLE_FILE (not imported: keeps this module light)
-BUNDLED_ROTOR_LABEL = f"bundled ROSCO NREL-5MW ({BUNDLED_ROTOR_FILE})"  # = fowt.rotor.BUNDLED_TABLE_SOURCE
-BUNDLED = "bundled"
 WAVE_PHASES = ("seedsequence", "numpy-legacy")
 
 
+def default_config_path() -> Path:
+    """The full study's config, shipped with the package (``config/config.yaml`` in a checkout)."""
+    return Path(str(resources.files("fowt").joinpath("data", "config.yaml")))
+
+
 def default_schema_path() -> Path:
-    """``workflow/schemas/config.schema.yaml`` of the checkout this module lives in."""
-    return Path(__file__).resolve().parents[2] / "workflow" / "schemas" / "config.schema.yaml"
+    """The JSON schema of the study config, shipped with the package."""
+    return Path(str(resources.files("fowt").joinpath("data", "config.schema.yaml")))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -71,14 +74,6 @@ def canonical_json(value: Any) -> str:
 def config_hash(section: Any, length: int = HASH_LENGTH) -> str:
     """Hex SHA-256 (first ``length`` characters) of a config section's canonical JSON."""
     return hashlib.sha256(canonical_json(section).encode()).hexdigest()[:length]
-
-
-def file_sha256(path: str | os.PathLike) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as handle:
-        for chunk in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(chunk)
-    return digest.hexdigest()
 
 
 def _plain(value: Any) -> Any:
@@ -98,28 +93,6 @@ def _plain(value: Any) -> Any:
 # ----------------------------------------------------------------------------------------------
 # Typed settings
 # ----------------------------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class RotorSource:
-    """Where the rotor table comes from (``path`` None = the bundled ROSCO table) and its content hash."""
-
-    path: Path | None
-    sha256: str
-
-    @property
-    def label(self) -> str:
-        return BUNDLED_ROTOR_LABEL if self.path is None else str(self.path)
-
-    @property
-    def suffix(self) -> str:
-        return Path(BUNDLED_ROTOR_FILE).suffix if self.path is None else self.path.suffix.lower()
-
-    def file(self) -> Path:
-        """The file to read (the bundled one when ``path`` is None)."""
-        if self.path is not None:
-            return self.path
-        return Path(str(resources.files("fowt").joinpath("data", BUNDLED_ROTOR_FILE)))
 
 
 @dataclass(frozen=True)
@@ -673,7 +646,7 @@ def _build(config: Mapping[str, Any], base_dir: Path, schema: Mapping[str, Any] 
     if wave_phases not in WAVE_PHASES:
         raise _fail("wave_phases", wave_phases, f"use one of {', '.join(repr(p) for p in WAVE_PHASES)}")
 
-    rotor = _rotor_source(config.get("rotor_table"), base_dir)
+    rotor = _rotor_source(config.get("rotor_table", DEFAULT_ROTOR_TABLE), base_dir)
 
     env_values = dict(_mapping("environment", _require(config, "environment", ""), _fields(Environment)))
     env_typed = _typed_fields(Environment, env_values, "environment")
@@ -786,18 +759,12 @@ def _run_settings(section: Any) -> RunSettings:
 
 
 def _rotor_source(value: Any, base_dir: Path) -> RotorSource:
-    if value is None or value == BUNDLED:
-        source = RotorSource(path=None, sha256="")
-        return dataclasses.replace(source, sha256=file_sha256(source.file()))
     if not isinstance(value, str) or not value.strip():
-        raise _fail("rotor_table", value, "use null (the bundled ROSCO table) or the path of a .txt or .nc rotor table")
-    path = Path(value)
-    if path.suffix.lower() not in (".txt", ".nc"):
-        raise _fail("rotor_table", value, "use a .txt (ROSCO Cp_Ct_Cq text) or .nc (netCDF, AeroDyn layout) file")
-    full = path if path.is_absolute() else base_dir / path
-    if not full.is_file():
-        raise _fail("rotor_table", value, f"the file does not exist (looked in {full.parent}); give an existing rotor table or null")
-    return RotorSource(path=path, sha256=file_sha256(full))
+        raise _fail("rotor_table", value, f"use {ROTOR_TABLE_CHOICES}")
+    try:
+        return RotorSource.resolve(value, base_dir)
+    except FowtInputError as exc:
+        raise FowtInputError(f"config: rotor_table: {exc}") from None
 
 
 def _bands(section: Mapping[str, Any]) -> BandsSettings:

@@ -1,7 +1,7 @@
 """The Panel dashboard of a results folder: trajectories against the ensemble, events, distributions.
 
-``panel serve dashboard/app.py [--args RESULTS]`` calls :func:`build_app` once per browser
-session; everything the page does lives here, in three layers:
+``fowt dashboard [RESULTS]`` (or ``panel serve dashboard/app.py [--args RESULTS]``) calls
+:func:`build_app` once per browser session; everything the page does lives here, in three layers:
 
 1. **Catalog** (:func:`read_catalog`): the results folder's STAC catalog
    (``results/catalog/catalog.json``, :mod:`fowt.catalog`) is the only list of files the dashboard
@@ -28,18 +28,14 @@ The percentile bands are those of the paper's event figures (MODEL.md §10): 12.
 from __future__ import annotations
 
 import collections
-import contextlib
 import dataclasses
 import json
 import logging
 import math
 import os
-import socket
-import subprocess
-import sys
 import threading
 import time
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -769,50 +765,6 @@ def default_results_dir(argv: Sequence[str] = (), cwd: str | os.PathLike | None 
 # ----------------------------------------------------------------------------------------------
 # 3. State and views (Panel + Bokeh)
 # ----------------------------------------------------------------------------------------------
-
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
-
-
-@contextlib.contextmanager
-def serve_dashboard(results: str | os.PathLike, log_path: str | os.PathLike) -> Iterator[str]:
-    """``panel serve dashboard/app.py --args RESULTS`` on a free 127.0.0.1 port, for tests and benchmarks.
-
-    The server's output goes to ``log_path``; yields the page URL once the port accepts
-    connections (RuntimeError if the server exits or has not started within 60 s).
-    """
-    repo = Path(__file__).resolve().parents[2]
-    port = _free_port()
-    panel = Path(sys.executable).with_name("panel")
-    cmd = [
-        str(panel) if panel.exists() else "panel", "serve", str(repo / "dashboard" / "app.py"),
-        "--address", "127.0.0.1", "--port", str(port), "--allow-websocket-origin", f"127.0.0.1:{port}",
-        "--args", str(results),
-    ]
-    log = Path(log_path)
-    log.parent.mkdir(parents=True, exist_ok=True)
-    with open(log, "w") as out:
-        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, cwd=repo,
-                                env={**os.environ, "BOKEH_LOG_LEVEL": "info"})
-    try:
-        deadline = time.monotonic() + 60
-        while True:
-            with contextlib.suppress(OSError), socket.create_connection(("127.0.0.1", port), timeout=0.5):
-                break
-            if proc.poll() is not None or time.monotonic() > deadline:
-                raise RuntimeError(f"panel serve did not start: {log.read_text()[-2000:]}")
-            time.sleep(0.2)
-        yield f"http://127.0.0.1:{port}/app"
-    finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-
 
 import panel as pn  # (here: the data layer above does not need Panel)
 import param
@@ -1769,6 +1721,11 @@ def build_app(results: str | os.PathLike | None = None, *, trial: Any = None) ->
         return error_page(f"Unexpected error while opening the results: {type(exc).__name__}: {exc}", results)
 
 
+def servable_page(argv: Sequence[str] = ()) -> None:
+    """Mark the dashboard of ``argv[0]`` (default ``./results``) servable: the body of a ``panel serve`` script."""
+    build_app(default_results_dir(argv), trial=trial_from_query(pn.state.session_args)).servable(title="fowt dashboard")
+
+
 def trial_from_query(args: Mapping[str, Any]) -> int | None:
     """The ``?trial=N`` of the page's URL as an int (anything else: None)."""
     values = args.get("trial") if args else None
@@ -1795,5 +1752,6 @@ __all__ = [
     "normalize_events",
     "open_results",
     "read_catalog",
+    "servable_page",
     "trial_from_query",
 ]

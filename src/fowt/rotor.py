@@ -18,22 +18,20 @@ Two lookups: :func:`lookup_nearest`, the authors' nearest-neighbour rule, and
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import os
 from bisect import bisect_left, bisect_right
 from collections.abc import Sequence
 from dataclasses import dataclass
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from .errors import FowtInputError
+from .rotor_sources import ALLOWED_SUFFIXES, BUNDLED_TABLES, DEFAULT_ROTOR_TABLE, ROTOR_SUFFIXES, RotorSource
 
-BUNDLED_TABLE_FILE = "Cp_Ct_Cq.NREL5MW.txt"
-BUNDLED_TABLE_SOURCE = f"bundled ROSCO NREL-5MW ({BUNDLED_TABLE_FILE})"
-ALLOWED_SUFFIXES = ".txt (ROSCO Cp_Ct_Cq text) or .nc (netCDF, AeroDyn layout)"
 
 # The authors' grid is 0.1 deg x 0.063 TSR; nearest-neighbour lookup is only meaningful that fine.
 FINE_PITCH_STEP_DEG = 0.2
@@ -123,7 +121,7 @@ def load_rotor_table(path: str | os.PathLike) -> RotorTable:
     """Read a rotor table, by suffix: ``.txt`` (ROSCO text) or ``.nc`` (netCDF, AeroDyn layout)."""
     path = Path(path)
     suffix = path.suffix.lower()
-    if suffix not in (".txt", ".nc"):
+    if suffix not in ROTOR_SUFFIXES:
         raise FowtInputError(f"rotor table {path}: unknown suffix {path.suffix!r}; allowed: {ALLOWED_SUFFIXES}")
     if not path.is_file():
         raise FowtInputError(f"rotor table {path}: file not found; give an existing {ALLOWED_SUFFIXES} file")
@@ -137,10 +135,23 @@ def load_rotor_table(path: str | os.PathLike) -> RotorTable:
 
 
 @functools.cache
+def bundled_rotor_table(name: str = DEFAULT_ROTOR_TABLE) -> RotorTable:
+    """A table fowt ships (``aerodyn``, the default, or ``rosco``), checksum-checked and read once."""
+    if name not in BUNDLED_TABLES:
+        raise FowtInputError(f"rotor table {name!r}: no such bundled table; use one of {', '.join(BUNDLED_TABLES)}")
+    source = RotorSource(name=name, path=None, sha256=BUNDLED_TABLES[name].sha256)
+    return dataclasses.replace(load_rotor_table(source.file()), source=source.label)
+
+
 def default_rotor_table() -> RotorTable:
-    """The bundled ROSCO NREL-5MW table (``fowt/data/Cp_Ct_Cq.NREL5MW.txt``), read once."""
-    text = resources.files("fowt").joinpath("data", BUNDLED_TABLE_FILE).read_text(encoding="utf-8")
-    return _parse_rosco_text(text, BUNDLED_TABLE_SOURCE)
+    """The paper study's table: the bundled AeroDyn table (:data:`~fowt.rotor_sources.DEFAULT_ROTOR_TABLE`)."""
+    return bundled_rotor_table(DEFAULT_ROTOR_TABLE)
+
+
+def rotor_table(value: str | os.PathLike) -> RotorTable:
+    """A bundled table by name, or a table file by path (a one-line error names the choices)."""
+    source = RotorSource.resolve(value)
+    return bundled_rotor_table(source.name) if source.name is not None else load_rotor_table(source.file())
 
 
 def _one_line(exc: BaseException) -> str:

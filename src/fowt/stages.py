@@ -117,17 +117,11 @@ def load_study_config(configfiles: Sequence[str | os.PathLike], overrides: Seque
     return merge_config(merged, parse_overrides(overrides))
 
 
-def _default_configfile() -> Path:
-    from .config import default_schema_path
-
-    return default_schema_path().parents[2] / "config" / "config.yaml"
-
-
 @_command
 def cmd_check_config(args: argparse.Namespace) -> int:
     from . import config as cfg
 
-    files = [_default_configfile()] + list(args.configfile or [])
+    files = [cfg.default_config_path()] + list(args.configfile or [])
     merged = load_study_config(files, args.config or [])
     schema = load_yaml(args.schema or cfg.default_schema_path())
     study = cfg.validate_config(merged, schema)
@@ -187,13 +181,14 @@ def read_seeds(path: str | os.PathLike) -> dict[str, Any]:
 @_command
 def cmd_rotor_table(args: argparse.Namespace) -> int:
     """Copy the configured rotor table to its content-addressed place in the results."""
-    from .config import BUNDLED, RotorSource, file_sha256
+    from .rotor_sources import RotorSource, file_sha256
     from .store import atomic_path
 
-    source = RotorSource(path=None if args.source == BUNDLED else Path(args.source), sha256=args.sha256)
+    try:
+        source = RotorSource.resolve(args.source)
+    except FowtInputError as exc:
+        raise FowtInputError(f"rotor_table: {exc}") from None
     src = source.file()
-    if not src.is_file():
-        raise FowtInputError(f"rotor_table: {src} does not exist; give an existing .txt or .nc rotor table")
     digest = file_sha256(src)
     if args.sha256 and digest != args.sha256:
         raise FowtInputError(
@@ -222,8 +217,8 @@ def cmd_write_json(args: argparse.Namespace) -> int:
 
 
 def _load_rotor(path: str | os.PathLike, expected_sha256: str | None):
-    from .config import file_sha256
     from .rotor import load_rotor_table
+    from .rotor_sources import file_sha256
 
     if expected_sha256:
         digest = file_sha256(path)
@@ -275,6 +270,7 @@ def cmd_simulate_block(args: argparse.Namespace) -> int:
         "simulation_spec": cfg.canonical_json(spec),
         "rotor_table": document.get("rotor_table", ds.attrs.get("rotor_table", str(args.rotor_table))),
         "rotor_table_sha256": spec.get("rotor_table_sha256", ""),
+        "rotor_table_license": document.get("rotor_table_license", ""),
         "block_start": args.start,
         "block_stop": args.stop,
     }
@@ -310,7 +306,7 @@ def _provenance(stage: str, settings: Any, source: Any = None) -> dict[str, Any]
         "stage_hash": config_hash(settings),
     }
     if source is not None:
-        for key in ("config_hash", "seed_root", "physics_preset", "physics_switches", "rotor_table", "rotor_table_sha256", "n_trials"):
+        for key in ("config_hash", "seed_root", "physics_preset", "physics_switches", "rotor_table", "rotor_table_sha256", "rotor_table_license", "n_trials"):
             if key in source.attrs:
                 attrs[f"source_{key}" if key == "config_hash" else key] = source.attrs[key]
     return attrs
@@ -371,6 +367,7 @@ def cmd_steady(args: argparse.Namespace) -> int:
     attrs = _provenance("steady", spec)
     attrs.update(cfg_physics_attrs(physics), rotor_table=spec.get("rotor_table_label", str(args.rotor_table)))
     attrs["rotor_table_sha256"] = spec.get("rotor_table_sha256", "")
+    attrs["rotor_table_license"] = spec.get("rotor_table_license", "")
     _write_store(ds, args.output, attrs)
     if args.figure:
         _write_figure(plot_steady, ds, args.figure)
@@ -404,6 +401,7 @@ def cmd_kd_sweep(args: argparse.Namespace) -> int:
     attrs.update(cfg_physics_attrs(physics), seed_root=int(spec["seed_root"]))
     attrs["rotor_table"] = spec.get("rotor_table_label", str(args.rotor_table))
     attrs["rotor_table_sha256"] = spec.get("rotor_table_sha256", "")
+    attrs["rotor_table_license"] = spec.get("rotor_table_license", "")
     _write_store(ds, args.output, attrs)
     if args.figure:
         _write_figure(plot_kd_sweep, ds, args.figure)
@@ -930,7 +928,7 @@ def _gather_provenance(product: str, args: argparse.Namespace) -> dict[str, Any]
     attrs = _provenance(product, spec)
     detection = _read_json("--criteria", args.criteria)
     for key in ("source_config_hash", "seed_root", "physics_preset", "physics_switches", "rotor_table",
-                "rotor_table_sha256", "n_trials"):
+                "rotor_table_sha256", "rotor_table_license", "n_trials"):
         if key in detection:
             attrs[key] = detection[key]
     attrs["events_stage_hash"] = detection.get("stage_hash", "")
@@ -1123,9 +1121,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         return parser
 
     p = add("check-config", cmd_check_config, "Validate a study config (as Snakemake will) and print a summary.")
-    p.add_argument("--configfile", nargs="+", metavar="FILE", help="config files merged on top of config/config.yaml")
+    p.add_argument("--configfile", nargs="+", metavar="FILE", help="config files merged on top of the full study's config (config/config.yaml)")
     p.add_argument("--config", nargs="+", metavar="KEY=VALUE", help="overrides, e.g. n_trials=40 run.duration_s=100")
-    p.add_argument("--schema", metavar="FILE", help="JSON schema (default: workflow/schemas/config.schema.yaml)")
+    p.add_argument("--schema", metavar="FILE", help="JSON schema (default: the one shipped with fowt)")
     p.add_argument("--json", action="store_true", help="also print the resolved study as JSON")
 
     p = add("seeds", cmd_seeds, "Write the per-trial seed table (trial, wind_seed, wave_seed) as CSV.")
@@ -1134,7 +1132,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--output", required=True)
 
     p = add("rotor-table", cmd_rotor_table, "Copy the configured rotor table into the results (content-addressed).")
-    p.add_argument("--source", required=True, help="path, or 'bundled' for the bundled ROSCO table")
+    p.add_argument("--source", required=True, help="a bundled table's name (aerodyn, rosco) or a path")
     p.add_argument("--sha256", default="", help="expected SHA-256 of the file")
     p.add_argument("--output", required=True)
 

@@ -11,6 +11,7 @@
 
 import os
 import shlex
+import sys
 
 import fowt.stages
 from fowt.reruns import FAMILIES  # the re-run families (already imported by the config validation)
@@ -114,11 +115,13 @@ wildcard_constraints:
     event=fowt.stages.EVENT_ID_PATTERN,
 
 
-# Under `--sdm conda` the rules run in envs/fowt.yaml, which holds fowt's dependencies but not
-# fowt itself: run the stages from this checkout's src/ there.
+# Every rule calls `fowt` as a shell function bound to the Python that runs this Snakemake (the
+# venv of `./dev`, or the job's own interpreter on a cluster node), so the rules never depend on
+# the caller's PATH. Under `--sdm conda` the rules run in envs/fowt.yaml, which holds fowt's
+# dependencies but not fowt itself: there the env's Python runs fowt from this checkout's src/.
 if DeploymentMethod.CONDA in workflow.deployment_settings.deployment_method:
     _SRC = shlex.quote(str(Path(workflow.basedir) / "src"))
-    shell.prefix(
-        f"set -euo pipefail; export PYTHONPATH={_SRC}${{{{PYTHONPATH:+:$PYTHONPATH}}}}; "
-        'fowt() {{ python -m fowt.stages "$@"; }}; '
-    )
+    _FOWT = f"export PYTHONPATH={_SRC}${{{{PYTHONPATH:+:$PYTHONPATH}}}}; fowt() {{{{ python -m fowt \"$@\"; }}}}; "
+else:
+    _FOWT = f"fowt() {{{{ {shlex.quote(sys.executable)} -m fowt \"$@\"; }}}}; "
+shell.prefix(f"set -euo pipefail; {_FOWT}")

@@ -9,7 +9,7 @@ rule kd_sweep:
         store=directory(f"{RESULTS}/kd_sweep.zarr"),
         figure=report(f"{FIGURES}/kd_sweep.png", caption=f"{REPORT}/kd_sweep.rst", category="Validation"),
     params:
-        spec=json_param({**STUDY.kd_sweep_spec(), "rotor_table_label": STUDY.rotor.label}),
+        spec=json_param({**STUDY.kd_sweep_spec(), "rotor_table_label": STUDY.rotor.label, "rotor_table_license": STUDY.rotor.license}),
     log:
         f"{LOGS}/kd_sweep.log",
     benchmark:

@@ -12,7 +12,7 @@ rule rotor_table:
     output:
         ROTOR_COPY,
     params:
-        source=str(STUDY.rotor.path) if STUDY.rotor.path is not None else "bundled",
+        source=STUDY.rotor.name or str(STUDY.rotor.path),
         sha256=STUDY.rotor.sha256,
     log:
         f"{LOGS}/rotor_table.log",
@@ -33,6 +33,7 @@ rule simulation_spec:
                 "simulation": STUDY.simulation_spec(),
                 "simulation_hash": SIM_HASH,
                 "rotor_table": STUDY.rotor.label,
+                "rotor_table_license": STUDY.rotor.license,
             }
         ),
     log:

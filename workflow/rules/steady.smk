@@ -10,7 +10,7 @@ rule steady:
         store=directory(f"{RESULTS}/steady.zarr"),
         figure=report(f"{FIGURES}/steady.png", caption=f"{REPORT}/steady.rst", category="Validation"),
     params:
-        spec=json_param({**STUDY.steady_spec(), "rotor_table_label": STUDY.rotor.label}),
+        spec=json_param({**STUDY.steady_spec(), "rotor_table_label": STUDY.rotor.label, "rotor_table_license": STUDY.rotor.license}),
     log:
         f"{LOGS}/steady.log",
     benchmark:

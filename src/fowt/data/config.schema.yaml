@@ -65,9 +65,10 @@ properties:
     enum: [seedsequence, numpy-legacy]
     default: seedsequence
   rotor_table:
-    description: Path of a rotor table (.txt ROSCO or .nc AeroDyn), relative to the working directory; null = the bundled ROSCO NREL-5MW table.
-    type: [string, "null"]
-    x-allowed: "null (the bundled ROSCO table) or the path of a .txt or .nc rotor table"
+    description: "A bundled rotor table by name: aerodyn (the authors' AeroDyn table, the default) or rosco (ROSCO's NREL-5MW table); or the path of a .txt (ROSCO) or .nc (AeroDyn layout) table, relative to the working directory."
+    type: string
+    default: aerodyn
+    x-allowed: "'aerodyn' or 'rosco' (bundled) or the path of a .txt or .nc rotor table"
   environment:
     type: object
     additionalProperties: false
