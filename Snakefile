@@ -12,10 +12,10 @@ from snakemake.utils import min_version
 min_version("9.0")
 
 try:
-    import fowt.config
+    import fowt.pipeline.config
 except ImportError:  # a checkout without `pip install -e .`
     sys.path.insert(0, str(Path(workflow.basedir) / "src"))
-    import fowt.config
+    import fowt.pipeline.config
 import yaml
 from fowt.errors import FowtInputError
 
@@ -23,14 +23,14 @@ from fowt.errors import FowtInputError
 # --config values are merged on top of it (later wins, mappings merge key by key, as Snakemake
 # merges config files). Loaded here rather than with `configfile:` so that a bad config gives
 # exactly one line of output.
-DEFAULT_CONFIG = Path(workflow.basedir) / "config" / "config.yaml"  # = fowt.config.default_config_path()
-config.update(fowt.config.merge_config(yaml.safe_load(DEFAULT_CONFIG.read_text(encoding="utf-8")), config))
+DEFAULT_CONFIG = Path(workflow.basedir) / "config" / "config.yaml"  # = fowt.pipeline.config.default_config_path()
+config.update(fowt.pipeline.config.merge_config(yaml.safe_load(DEFAULT_CONFIG.read_text(encoding="utf-8")), config))
 
 # Validate every field (JSON schema, then the consistency checks) before any job is planned:
 # one line naming the field and what is allowed, exit status 2, nothing in results/ touched.
-SCHEMA = fowt.config.default_schema_path()
+SCHEMA = fowt.pipeline.config.default_schema_path()
 try:
-    STUDY = fowt.config.validate_config(config, yaml.safe_load(SCHEMA.read_text(encoding="utf-8")))
+    STUDY = fowt.pipeline.config.validate_config(config, yaml.safe_load(SCHEMA.read_text(encoding="utf-8")))
 except FowtInputError as exc:
     print(f"fowt: error: {' '.join(str(exc).split())}", file=sys.stderr)
     sys.exit(2)

@@ -7,7 +7,7 @@ of the study's shape: ``trials`` × 3001 samples (0…1500 s every 0.5 s) of the
 channels, chunked one simulation block of trials × all times, written with fowt's own writers
 (:func:`fowt.store.write_block`, :func:`fowt.store.build_ensemble`), plus bands and distributions
 (computed on a subset of the trials, for speed; layouts are the real ones) and the catalog
-(:func:`fowt.catalog.build_catalog`). The data are smooth random series (AR(1) noise), so the
+(:func:`fowt.pipeline.catalog.build_catalog`). The data are smooth random series (AR(1) noise), so the
 chunks compress like real float32 trajectories do, i.e. hardly.
 
 Then it measures
@@ -99,10 +99,10 @@ def _block_dataset(start: int, stop: int, rng: np.random.Generator):
 
 
 def synthetic_events(ensemble, n_per_category: int = 20, seed: int = 7):
-    """An events table of the study's size (fowt.events' columns, top 20 per category), random rows."""
+    """An events table of the study's size (fowt.analysis.events' columns, top 20 per category), random rows."""
     import pandas as pd
 
-    from fowt.events import CATEGORIES, EVENT_COLUMNS
+    from fowt.analysis.events import CATEGORIES, EVENT_COLUMNS
 
     rng = np.random.default_rng(seed)
     n_trials = int(ensemble.sizes["trial"])
@@ -127,10 +127,10 @@ def synthesize(folder: Path, n_trials: int, block_size: int, subset: int = 500) 
     The events table and the catalog are rewritten every time (cheap); the stores only when
     missing.
     """
-    from fowt import catalog as fcatalog
     from fowt import store
-    from fowt.bands import compute_bands
-    from fowt.distributions import compute_distributions
+    from fowt.analysis.bands import compute_bands
+    from fowt.analysis.distributions import compute_distributions
+    from fowt.pipeline import catalog as fcatalog
 
     results = folder
     marker = folder / ".complete"
@@ -163,7 +163,7 @@ def synthesize(folder: Path, n_trials: int, block_size: int, subset: int = 500) 
     products = tuple(p for p in fcatalog.PRODUCTS if p[0] != "events") + (
         ("events", "events.csv", None, "Flagged events (synthetic)", "ensemble"),
     )
-    saved, fcatalog.PRODUCTS = fcatalog.PRODUCTS, products  # until fowt.catalog lists the events itself
+    saved, fcatalog.PRODUCTS = fcatalog.PRODUCTS, products  # until fowt.pipeline.catalog lists the events itself
     try:
         fcatalog.build_catalog(
             results, results / "catalog" / "catalog.json",
@@ -186,7 +186,7 @@ def drop_page_cache_hint() -> None:
 
 
 def server_side(folder: Path, block_size: int, n_trials: int) -> dict[str, float]:
-    from fowt import dashboard
+    from fowt.dashboard import views as dashboard
 
     out: dict[str, float] = {}
     t = time.perf_counter()
@@ -232,7 +232,7 @@ def browser_side(folder: Path, block_size: int, n_trials: int) -> dict[str, floa
     from playwright.sync_api import sync_playwright
 
     out: dict[str, float] = {}
-    from fowt.dashboard_server import serve_dashboard
+    from fowt.dashboard.server import serve_dashboard
 
     with serve_dashboard(folder, OUTPUT / "panel-serve.log") as url, sync_playwright() as p:
         browser = p.chromium.launch(executable_path=str(CHROMIUM), args=CHROMIUM_ARGS)

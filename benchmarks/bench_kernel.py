@@ -16,12 +16,13 @@ import warnings
 import numba
 import numpy as np
 
-from fowt import integrate as integ
-from fowt import presets
-from fowt.outputs import to_dataset
-from fowt.rotor import default_rotor_table
-from fowt.scenario import Environment, RunSettings
-from fowt.seeds import seed_table
+from fowt.inputs.environment import Environment
+from fowt.inputs.seeds import seed_table
+from fowt.model import integrate as integ
+from fowt.model import physics as presets
+from fowt.model.rotor import default_rotor_table
+from fowt.model.run import RunSettings
+from fowt.model.trajectories import to_dataset
 from fowt.simulate import output_times_s, trial_seas, trial_winds_mps
 
 N_STUDY = 10_000

@@ -6,6 +6,6 @@ through its catalog; ``?trial=N`` in the URL opens trial N.
 
 import sys
 
-from fowt.dashboard import servable_page
+from fowt.dashboard.views import servable_page
 
 servable_page(sys.argv[1:])

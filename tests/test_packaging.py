@@ -51,7 +51,7 @@ def _third_party_imports() -> dict[str, set[str]]:
             for name in names:
                 top = name.split(".")[0]
                 if top not in stdlib and top != "fowt":
-                    found.setdefault(DISTRIBUTIONS.get(top, top).lower(), set()).add(path.name)
+                    found.setdefault(DISTRIBUTIONS.get(top, top).lower(), set()).add(path.relative_to(SRC).as_posix())
     return found
 
 
@@ -65,7 +65,7 @@ def test_every_import_is_declared_and_every_core_dependency_is_imported():
     assert not unused, f"declared dependencies that nothing in src/fowt imports: {unused}"
     # only the dashboard's modules may need its extra: the library and `fowt` run without it
     for name in ("panel", "bokeh", "param"):
-        assert imports.get(name, set()) <= {"dashboard.py"}, (name, imports.get(name))
+        assert all(module.startswith("dashboard/") for module in imports.get(name, ())), (name, imports.get(name))
 
 
 def test_licenses_and_citation():
@@ -132,9 +132,9 @@ def test_wheel_commands_config_schema_and_rotor_table(installed):
     assert "config ok: 20 trials in 2 blocks of 10; preset paper" in check.stdout
     bad = run("fowt", "check-config", "--config", "n_trials=-1")
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "n_trials: -1" in bad.stderr
-    schema = run(str(python), "-c", "import fowt.config as c, yaml; print(sorted(yaml.safe_load(c.default_schema_path().read_text())['properties'])[:3])")
+    schema = run(str(python), "-c", "import fowt.pipeline.config as c, yaml; print(sorted(yaml.safe_load(c.default_schema_path().read_text())['properties'])[:3])")
     assert schema.returncode == 0 and "analysis" in schema.stdout, schema.stderr
-    table = run(str(python), "-c", "from fowt.rotor import default_rotor_table as d; t = d(); print(t.source, t.is_fine)")
+    table = run(str(python), "-c", "from fowt.model.rotor import default_rotor_table as d; t = d(); print(t.source, t.is_fine)")
     assert table.stdout.strip() == "aerodyn (bundled Betti_NREL_5MW.nc) True", table.stderr
     simulate = run("fowt", "simulate", "--duration", "40", "--spin-up", "10", "--quiet", "--out", "one.nc")
     assert simulate.returncode == 0, simulate.stderr
@@ -155,7 +155,7 @@ def test_wheel_serves_the_dashboard(installed):
         page = None
         while page is None and time.monotonic() < deadline and server.poll() is None:
             with contextlib.suppress(OSError):
-                page = urllib.request.urlopen(f"http://127.0.0.1:{port}/dashboard_app", timeout=10).read().decode()
+                page = urllib.request.urlopen(f"http://127.0.0.1:{port}/app", timeout=10).read().decode()
             time.sleep(0.3)
         assert page is not None, (workdir / "dashboard.log").read_text()[-2000:]
         assert "<html" in page.lower() and "bokeh" in page.lower()

@@ -14,8 +14,8 @@ import zarr
 
 from fowt import store
 from fowt.errors import FowtInputError
+from fowt.inputs.seeds import seed_table
 from fowt.variables import VARIABLES
-from fowt.seeds import seed_table
 
 N_TIME = 11
 

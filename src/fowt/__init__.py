@@ -16,9 +16,9 @@ _EXPORTS = {
     "open_ensemble": "fowt.store",
     "simulate_trials": "fowt.simulate",
     "simulate_series": "fowt.simulate",
-    "preset": "fowt.presets",
-    "PAPER": "fowt.presets",
-    "CORRECTED": "fowt.presets",
+    "preset": "fowt.model.physics",
+    "PAPER": "fowt.model.physics",
+    "CORRECTED": "fowt.model.physics",
 }
 
 

@@ -1,5 +1,5 @@
 """``python -m fowt``: the ``fowt`` command, for environments without its console script."""
 
-from .cli import main
+from fowt.cli import main
 
 raise SystemExit(main())

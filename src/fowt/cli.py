@@ -12,15 +12,17 @@ from pathlib import Path
 
 import numpy as np
 
-from . import dashboard_server, stages
-from .errors import FowtInputError
-from .presets import PRESETS, QUIRK_SWITCHES, Physics, preset
-from .rotor import rotor_table
-from .rotor_sources import DEFAULT_ROTOR_TABLE
-from .scenario import TURBULENCE_CLASSES, WIND_MODELS, Environment, RunSettings
-from .seeds import check_root_seed, stream_rng
-from .waves import PHASE_METHODS, legacy_phases_rad, make_wave_field, stream_phases_rad
-from .wind import hold_on_steps, read_wind_series
+from fowt.dashboard import server as dashboard_server
+from fowt.errors import FowtInputError
+from fowt.inputs.environment import TURBULENCE_CLASSES, WIND_MODELS, Environment
+from fowt.inputs.seeds import check_root_seed, stream_rng
+from fowt.inputs.waves import PHASE_METHODS, legacy_phases_rad, make_wave_field, stream_phases_rad
+from fowt.inputs.wind import hold_on_steps, read_wind_series
+from fowt.model.physics import PRESETS, QUIRK_SWITCHES, Physics, preset
+from fowt.model.rotor import rotor_table
+from fowt.model.rotor_sources import DEFAULT_ROTOR_TABLE
+from fowt.model.run import RunSettings
+from fowt.pipeline import stages
 
 OUTPUT_SUFFIXES = (".nc", ".zarr")
 
@@ -183,7 +185,7 @@ def write_dataset(ds, path: Path) -> None:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from .simulate import simulate_series, simulate_trials
+    from fowt.simulate import simulate_series, simulate_trials
 
     if args.trials < 1:
         raise FowtInputError(f"--trials: {args.trials} is not allowed; use 1 or more")
@@ -208,8 +210,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         ds = simulate_trials(range(args.trials), root, physics=physics, environment=environment, run=run,
                              rotor_table=table, wave_phases=args.wave_phases, threads=args.threads, progress=progress)
     else:
-        from .seeds import seed_table
-        from .simulate import trial_seas, trial_winds_mps
+        from fowt.inputs.seeds import seed_table
+        from fowt.simulate import trial_seas, trial_winds_mps
 
         seeds = seed_table(root, range(args.trials))
         if wind is None:
@@ -228,7 +230,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def _dashboard_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "dashboard",
-        help="serve the dashboard of a results folder (http://localhost:5006/dashboard_app)",
+        help="serve the dashboard of a results folder (http://localhost:5006/app)",
         description="Serve the Panel dashboard of a results folder: every trial against the ensemble, "
                     "the flagged events with their spectra and re-runs, the distributions.",
     )
@@ -269,8 +271,8 @@ def _compare_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _compare(args: argparse.Namespace) -> int:
-    from .compare import compare_ensembles
-    from .store import open_ensemble, write_text_atomic
+    from fowt.analysis.compare import compare_ensembles
+    from fowt.store import open_ensemble, write_text_atomic
 
     if args.output.suffix.lower() != ".csv":
         raise FowtInputError(f"--output: {str(args.output)!r} is not allowed; use a .csv file")
@@ -279,7 +281,7 @@ def _compare(args: argparse.Namespace) -> int:
     table = compare_ensembles(a.load(), b.load(), names, n_boot=args.n_boot, stride=args.stride)
     write_text_atomic(args.output, table.to_csv(index=False, float_format="%.6g"))
     if args.figure is not None:
-        from .compare_figures import plot_comparison
+        from fowt.figures.compare import plot_comparison
 
         plot_comparison(table, args.figure)
     print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))

@@ -7,15 +7,17 @@ from collections.abc import Sequence
 import numpy as np
 import xarray as xr
 
-from . import integrate as integ
-from . import seeds as sd
-from . import waves as wv
-from .errors import FowtInputError
-from .outputs import to_dataset
-from .presets import Physics
-from .rotor import RotorTable
-from .scenario import Environment, RunSettings
-from .wind import synthesize_hub_wind
+from fowt.errors import FowtInputError
+from fowt.inputs import seeds as sd
+from fowt.inputs import waves as wv
+from fowt.inputs.environment import Environment
+from fowt.inputs.wind import synthesize_hub_wind
+from fowt.model import integrate as integ
+from fowt.model import sea
+from fowt.model.physics import Physics
+from fowt.model.rotor import RotorTable
+from fowt.model.run import RunSettings
+from fowt.model.trajectories import to_dataset
 
 
 def output_times_s(run: RunSettings) -> np.ndarray:
@@ -36,7 +38,7 @@ def trial_wind_mps(wind_seed: int, environment: Environment, run: RunSettings) -
     )
 
 
-def trial_wave_field(wave_seed: int, physics: Physics, environment: Environment, wave_phases: str) -> wv.WaveField:
+def trial_wave_field(wave_seed: int, physics: Physics, environment: Environment, wave_phases: str) -> sea.WaveField:
     """A trial's sea: phases from its wave stream, or the authors' legacy draw of the seed's low 32 bits."""
     if wave_phases == "seedsequence":
         phases = wv.stream_phases_rad(sd.stream_rng(wave_seed), physics.wave_components)
@@ -58,14 +60,14 @@ def trial_winds_mps(wind_seeds: Sequence[int], environment: Environment, run: Ru
 
 def trial_seas(
     wave_seeds: Sequence[int], physics: Physics, environment: Environment, wave_phases: str
-) -> list[wv.WaveField]:
+) -> list[sea.WaveField]:
     """The sea of several trials, one per wave seed."""
     return [trial_wave_field(s, physics, environment, wave_phases) for s in wave_seeds]
 
 
 def simulate_series(
     wind_mps: np.ndarray,
-    waves: Sequence[wv.WaveField | None],
+    waves: Sequence[sea.WaveField | None],
     *,
     physics: Physics,
     run: RunSettings,

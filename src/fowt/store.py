@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from .errors import FowtInputError
+from fowt.errors import FowtInputError
 
 ENSEMBLE_STORE = "ensemble.zarr"
 BLOCKS_DIR = "blocks"

@@ -13,8 +13,8 @@ import os
 import shlex
 import sys
 
-import fowt.stages
-from fowt.reruns import FAMILIES  # the re-run families (already imported by the config validation)
+import fowt.pipeline.stages
+from fowt.analysis.criteria import FAMILIES  # the re-run families
 
 from snakemake_interface_executor_plugins.settings import DeploymentMethod
 
@@ -71,7 +71,7 @@ CATALOG = f"{RESULTS}/catalog"
 
 def json_param(value):
     """A stage's settings as one canonical JSON string (a Snakemake param: its change re-runs the rule)."""
-    return fowt.config.canonical_json(value)
+    return fowt.pipeline.config.canonical_json(value)
 
 
 # -- the flagged events (a checkpoint, events.smk): input functions reading its table ----------
@@ -85,7 +85,7 @@ def event_rows():
     key = (path, os.stat(path).st_mtime_ns)
     if key not in _EVENT_ROWS:
         _EVENT_ROWS.clear()
-        _EVENT_ROWS[key] = fowt.stages.read_event_rows(path)
+        _EVENT_ROWS[key] = fowt.pipeline.stages.read_event_rows(path)
     return _EVENT_ROWS[key]
 
 
@@ -96,7 +96,7 @@ def flagged_events(categories):
 
 def event_param(wildcards):
     """An event's row as canonical JSON (a param: a change of the event re-runs its jobs)."""
-    return fowt.stages.event_params(event_rows(), wildcards.event)
+    return fowt.pipeline.stages.event_params(event_rows(), wildcards.event)
 
 
 def spectra_inputs(wildcards):
@@ -112,7 +112,7 @@ def reruns_inputs(wildcards):
 wildcard_constraints:
     start=r"\d{7}",
     stop=r"\d{7}",
-    event=fowt.stages.EVENT_ID_PATTERN,
+    event=fowt.pipeline.stages.EVENT_ID_PATTERN,
 
 
 # Every rule calls `fowt` as a shell function bound to the Python that runs this Snakemake (the

@@ -179,7 +179,7 @@ properties:
         properties:
           top_k: {type: integer, minimum: 1, maximum: 1000, description: At most this many events per category (the highest scores).}
           criteria:
-            description: fowt.events.EventCriteria; unset fields keep the library defaults.
+            description: fowt.analysis.criteria.EventCriteria; unset fields keep the library defaults.
             type: object
             additionalProperties: false
             properties:
@@ -230,7 +230,7 @@ properties:
             items: {enum: [wind_drop_surge, wave_surge, short_correlated, long_correlated, quiet_pitch]}
             uniqueItems: true
           verdict:
-            description: fowt.reruns.VerdictRule; unset fields keep the library defaults.
+            description: fowt.analysis.criteria.VerdictRule; unset fields keep the library defaults.
             type: object
             additionalProperties: false
             properties:

@@ -1,0 +1,1 @@
+"""Analyses of ensembles and events: compute only, no plotting."""

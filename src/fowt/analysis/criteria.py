@@ -1,0 +1,212 @@
+"""The rules of the rare-event analyses as plain settings: event criteria and the re-run verdict rule.
+
+Light on purpose (no xarray, no numba): the study config validates ``analysis.events.criteria``
+and ``analysis.reruns.verdict`` with these classes, and the analyses (:mod:`fowt.analysis.events`,
+:mod:`fowt.analysis.reruns`) apply them. Every threshold, its default and its reason:
+docs/events.md.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from fowt.errors import FowtInputError
+
+CATEGORIES: tuple[str, ...] = ("wind_drop_surge", "wave_surge", "short_correlated", "long_correlated", "quiet_pitch")
+FAMILIES: tuple[str, ...] = (
+    "original",
+    "same_wind_new_waves",
+    "same_waves_new_wind",
+    "same_waves_constant_wind",
+    "same_wind_still_water",
+)
+SAME_WIND: tuple[str, ...] = ("same_wind_new_waves", "same_wind_still_water")
+SAME_WAVES: tuple[str, ...] = ("same_waves_new_wind", "same_waves_constant_wind")
+LABELS: tuple[str, ...] = ("wind-driven", "wave-driven", "mixed")
+
+
+@dataclass(frozen=True)
+class EventCriteria:
+    """Every threshold of the event detection (units in the names; see ``docs/events.md``).
+
+    Quantiles are fractions in (0, 1) of pooled ensemble samples; durations and windows are in
+    seconds of the ensemble's time axis.
+    """
+
+    #: centred moving-RMS window of the envelopes (s)
+    envelope_window_s: float = 50.0
+    #: pooled envelope quantile above which a channel is no longer normal ("elevated")
+    normal_quantile: float = 0.9
+    #: pooled envelope quantile an anomaly's peak must reach somewhere in its elevated region
+    anomaly_quantile: float = 0.99
+    #: elevated runs closer than this are one region (s)
+    merge_gap_s: float = 30.0
+    #: channels of the platform envelope (short / long-correlated)
+    platform_variables: tuple[str, ...] = ("pitch", "pitch_rate", "heave")
+    #: channels of the pitch envelope (quiet pitch)
+    pitch_variables: tuple[str, ...] = ("pitch", "pitch_rate", "pitch_acceleration")
+    #: longest elevated region that still counts as short-correlated (s)
+    short_max_duration_s: float = 200.0
+    #: shortest elevated region that counts as long-correlated (s)
+    long_min_duration_s: float = 500.0
+    #: rotor collapse: rotor speed at or below (1 − this) × its pooled median
+    rotor_drop_fraction: float = 0.1
+    #: look-back of the wind drop d(t) = max(wind over the last this many s) − wind(t) (s)
+    wind_drop_window_s: float = 30.0
+    #: a sudden wind drop: d(t) at least this many pooled wind standard deviations
+    wind_drop_sigma: float = 4.0
+    #: the drop (and the blade pitch at its limit) are looked for this long before the collapse (s)
+    wind_drop_lookback_s: float = 60.0
+    #: the surge response is looked for until this long after the collapse ends (s)
+    wind_drop_response_s: float = 120.0
+    #: blade pitch "at its lower limit": within this of the ensemble's lowest blade pitch (deg)
+    blade_pitch_tolerance_deg: float = 0.5
+    #: pooled quantile of |surge − median| a wind-drop event's surge must reach
+    wind_drop_surge_quantile: float = 0.99
+    #: pooled quantile of |surge − median| and |surge rate − median| of a wave surge event
+    surge_quantile: float = 0.9999
+    #: pooled quantile of |wave elevation − median| a wave surge event's waves must reach
+    wave_quantile: float = 0.99
+    #: padding around a surge excursion in which the waves are looked at (s)
+    wave_context_s: float = 30.0
+    #: shortest pitch-elevated region that counts as a quiet-pitch anomaly (s)
+    quiet_min_duration_s: float = 300.0
+    #: pooled envelope quantile the wind and wave envelopes stay below in a quiet-pitch event
+    quiet_input_quantile: float = 0.99
+    #: pooled quantile of |wave elevation − median| not reached in a quiet-pitch event
+    quiet_wave_quantile: float = 0.999
+    #: pooled statistics use every stats_stride-th time sample
+    stats_stride: int = 10
+
+    def __post_init__(self) -> None:
+        positive = (
+            "envelope_window_s", "short_max_duration_s", "long_min_duration_s", "wind_drop_window_s",
+            "wind_drop_sigma", "quiet_min_duration_s",
+        )
+        non_negative = (
+            "merge_gap_s", "wind_drop_lookback_s", "wind_drop_response_s", "blade_pitch_tolerance_deg",
+            "wave_context_s",
+        )
+        fractions = (
+            "normal_quantile", "anomaly_quantile", "rotor_drop_fraction", "wind_drop_surge_quantile",
+            "surge_quantile", "wave_quantile", "quiet_input_quantile", "quiet_wave_quantile",
+        )
+        for name in positive:
+            _number(name, getattr(self, name), lambda v: v > 0, "a positive, finite number")
+        for name in non_negative:
+            _number(name, getattr(self, name), lambda v: v >= 0, "a finite number >= 0")
+        for name in fractions:
+            _number(name, getattr(self, name), lambda v: 0 < v < 1, "a number between 0 and 1 (exclusive)")
+        stride = self.stats_stride
+        if isinstance(stride, bool) or not isinstance(stride, (int, np.integer)) or stride < 1:
+            raise FowtInputError(f"event criteria: stats_stride: {stride!r} is not allowed; use an integer >= 1")
+        for name in ("platform_variables", "pitch_variables"):
+            value = getattr(self, name)
+            if isinstance(value, str) or not isinstance(value, (tuple, list)) or not value or not all(
+                isinstance(v, str) and v for v in value
+            ):
+                raise FowtInputError(
+                    f"event criteria: {name}: {value!r} is not allowed; use a non-empty list of variable names"
+                )
+            object.__setattr__(self, name, tuple(value))
+        if self.anomaly_quantile < self.normal_quantile:
+            raise FowtInputError(
+                f"event criteria: anomaly_quantile: {self.anomaly_quantile!r} is not allowed; "
+                f"it must be >= normal_quantile ({self.normal_quantile!r})"
+            )
+        if self.short_max_duration_s >= self.long_min_duration_s:
+            raise FowtInputError(
+                f"event criteria: short_max_duration_s: {self.short_max_duration_s!r} is not allowed; "
+                f"it must be shorter than long_min_duration_s ({self.long_min_duration_s!r})"
+            )
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, Any] | None) -> EventCriteria:
+        """Criteria from a config mapping; unknown keys are an input error naming the key."""
+        values = dict(values or {})
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise FowtInputError(f"event criteria: unknown setting {unknown[0]!r}; allowed: {', '.join(sorted(known))}")
+        for name in ("platform_variables", "pitch_variables"):
+            if name in values and isinstance(values[name], list):
+                values[name] = tuple(values[name])
+        return cls(**values)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {f.name: (list(v) if isinstance(v := getattr(self, f.name), tuple) else v) for f in dataclasses.fields(self)}
+
+
+def _number(name: str, value: Any, ok: Any, allowed: str) -> None:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float, np.integer, np.floating))
+        or not math.isfinite(float(value))
+        or not ok(float(value))
+    ):
+        raise FowtInputError(f"event criteria: {name}: {value!r} is not allowed; use {allowed}")
+
+
+def field_docs(cls: type) -> dict[str, str]:
+    """Each field's ``#:`` comment in ``cls``'s source: the documentation of a criterion."""
+    import inspect
+
+    docs: dict[str, str] = {}
+    pending = ""
+    for line in inspect.getsource(cls).splitlines():
+        text = line.strip()
+        if text.startswith("#:"):
+            pending = text[2:].strip()
+        elif ":" in text and pending and not text.startswith(("def", "@", "#")):
+            docs[text.split(":")[0].strip()] = pending
+            pending = ""
+    return docs
+
+
+@dataclass(frozen=True)
+class VerdictRule:
+    """How a re-run is compared with the original and how the verdict is reached (docs/events.md)."""
+
+    #: the variable whose envelope is compared
+    variable: str = "pitch_rate"
+    #: centred moving-RMS window of the envelope (s); the event detection's default
+    envelope_window_s: float = 50.0
+    #: the correlation is taken over the window widened by this on each side (s)
+    context_s: float = 100.0
+    #: without a given threshold: the original's envelope quantile outside the window
+    baseline_quantile: float = 0.9
+    #: a re-run keeps the anomaly if its envelope correlation is at least this ...
+    min_correlation: float = 0.5
+    #: ... and its persistence is at least this fraction of the original's
+    min_persistence_ratio: float = 0.5
+    #: a family keeps the anomaly if at least this fraction of its re-runs keep it
+    keep_fraction: float = 0.6
+    #: a family loses the anomaly if at most this fraction of its re-runs keep it
+    lose_fraction: float = 0.2
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.variable, str) or not self.variable:
+            raise FowtInputError(f"verdict rule: variable: {self.variable!r} is not allowed; name an output variable")
+        for name in ("envelope_window_s",):
+            _check(name, getattr(self, name), lambda v: v > 0, "a positive number of seconds")
+        _check("context_s", self.context_s, lambda v: v >= 0, "a number of seconds >= 0")
+        for name in ("baseline_quantile", "keep_fraction", "lose_fraction"):
+            _check(name, getattr(self, name), lambda v: 0 < v < 1, "a number between 0 and 1 (exclusive)")
+        _check("min_correlation", self.min_correlation, lambda v: -1 <= v <= 1, "a number from -1 to 1")
+        _check("min_persistence_ratio", self.min_persistence_ratio, lambda v: v >= 0, "a number >= 0")
+        if self.lose_fraction >= self.keep_fraction:
+            raise FowtInputError(
+                f"verdict rule: lose_fraction: {self.lose_fraction!r} is not allowed; "
+                f"it must be below keep_fraction ({self.keep_fraction!r})"
+            )
+
+
+def _check(name: str, value: Any, ok: Any, allowed: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or not ok(value):
+        raise FowtInputError(f"verdict rule: {name}: {value!r} is not allowed; use {allowed}")

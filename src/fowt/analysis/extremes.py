@@ -1,0 +1,432 @@
+"""Per-trial extremes, the co-occurrence table and generalized-extreme-value fits (paper §III.A).
+
+Per-trial extremes (:func:`trial_extremes`)
+    For every (trial, time) variable ``v`` of the ensemble, a Dataset over ``trial`` with
+
+    ======================  ==========  ===================================================
+    variable                dims        meaning
+    ======================  ==========  ===================================================
+    ``v_max``               ``trial``   the trial's maximum over all its time samples
+    ``v_min``               ``trial``   the trial's minimum
+    ``v_time_of_max``       ``trial``   time (s, the ensemble's time axis) of the maximum
+    ``v_time_of_min``       ``trial``   time of the minimum
+    ======================  ==========  ===================================================
+
+    The first occurrence wins on ties (``numpy.argmax``). NaNs are skipped; an all-NaN trial
+    gives NaN values and times. Attrs: the ensemble's attrs plus ``n_trials``, ``n_time``,
+    ``layout``.
+
+Co-occurrence (:func:`cooccurrence`; pCrunch's "extreme event table")
+    A *long* pandas DataFrame with one row per (trial, extreme variable, kind):
+
+    - ``trial`` (int), ``variable`` (the channel whose extreme this row is), ``kind``
+      (``"max"`` | ``"min"``), ``time_s`` (when it happened, first occurrence), ``sample``
+      (its index on the time axis);
+    - then one column per channel (the ensemble's variables in the paper's panel order) holding
+      that channel's value at ``time_s`` in the same trial. So ``row[row.variable]`` is the
+      extreme itself.
+
+    Rows are ordered by trial, then variable (panel order), then ``max`` before ``min``. All-NaN
+    trials of a variable are left out.
+
+GEV fits (:func:`fit_gev`)
+    Maximum-likelihood fit of ``scipy.stats.genextreme`` to a sample of per-trial maxima (or of
+    minima, as ``-max(-x)``), non-parametric bootstrap confidence intervals (resample the trials
+    with replacement, refit, percentile interval) and "once in N trials" return levels: the
+    level a single trial's maximum exceeds with probability 1/N, ``genextreme.isf(1/N, ...)``
+    (for minima: the level a trial's minimum falls below with probability 1/N). The shape is
+    reported in both conventions: ``shape_c`` is SciPy's (and pyextremes') ``c``, ``shape_xi =
+    -c`` the climate convention (ξ > 0 heavy upper tail, ξ < 0 bounded). See :func:`fit_gev` for
+    the keys of the result.
+
+:func:`summarize_extremes` runs one pass over the ensemble for the extremes and the
+co-occurrence table and fits a GEV to the maxima and minima of each requested variable; its
+``gev`` table (one row per variable and kind) is flat and writes to CSV as is.
+
+Everything reads the ensemble in blocks of whole trials (all times) of at most
+``max_block_bytes`` float64 per variable read, aligned with the store's trial chunks, so a
+lazily opened 10 000-trial store is never loaded whole. Results do not depend on the block size.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+from scipy import stats
+
+from fowt.analysis.bands import (
+    DEFAULT_BLOCK_BYTES,
+    TIME_DIM,
+    TRIAL_DIM,
+    block_length,
+    chunk_hint,
+    ensemble_variables,
+    iter_blocks,
+    read_block,
+)
+from fowt.errors import FowtInputError
+
+DEFAULT_RETURN_PERIODS: tuple[int, ...] = (10, 100, 1000, 10000)
+KINDS: tuple[str, ...] = ("max", "min")
+LAYOUT = "v_max(trial), v_min(trial), v_time_of_max(trial), v_time_of_min(trial)"
+PARAMETERS: tuple[str, ...] = ("shape_c", "shape_xi", "loc", "scale")
+
+
+# ----------------------------------------------------------------------------------------------
+# One pass over the ensemble: extremes and the values of every channel at them
+# ----------------------------------------------------------------------------------------------
+
+
+def _trial_coordinate(ensemble: xr.Dataset) -> np.ndarray:
+    if TRIAL_DIM in ensemble.coords:
+        return np.asarray(ensemble[TRIAL_DIM].values)
+    return np.arange(ensemble.sizes[TRIAL_DIM])
+
+
+def _arg_extremes(block: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """argmax, argmin over axis 1 ignoring NaN, and which rows have any finite value."""
+    finite = ~np.isnan(block)
+    valid = finite.any(axis=1)
+    high = np.where(finite, block, -np.inf)
+    low = np.where(finite, block, np.inf)
+    return np.argmax(high, axis=1), np.argmin(low, axis=1), valid
+
+
+def _extreme_pass(
+    ensemble: xr.Dataset,
+    variables: Sequence[str] | None,
+    max_block_bytes: int,
+    with_table: bool,
+) -> tuple[xr.Dataset, pd.DataFrame | None]:
+    names = ensemble_variables(ensemble, variables)
+    channels = ensemble_variables(ensemble) if with_table else names
+    n_trials = int(ensemble.sizes[TRIAL_DIM])
+    n_time = int(ensemble.sizes[TIME_DIM])
+    times = np.asarray(ensemble[TIME_DIM].values, dtype=np.float64) if TIME_DIM in ensemble.coords else np.arange(
+        n_time, dtype=np.float64
+    )
+    trials = _trial_coordinate(ensemble)
+    read_names = list(dict.fromkeys([*names, *channels]))
+    # one block holds every channel of a range of trials
+    length = block_length(
+        n_trials, n_time * len(read_names), max_block_bytes, chunk_hint(ensemble[read_names[0]], TRIAL_DIM)
+    )
+    values = {n: {k: np.full(n_trials, np.nan) for k in KINDS} for n in names}
+    when = {n: {k: np.full(n_trials, np.nan) for k in KINDS} for n in names}
+    rows: list[pd.DataFrame] = []
+    for sl in iter_blocks(n_trials, length):
+        blocks = {n: read_block(ensemble[n], trial=sl) for n in read_names}
+        local = np.arange(sl.stop - sl.start)
+        for name in names:
+            block = blocks[name]
+            imax, imin, valid = _arg_extremes(block)
+            for kind, idx in (("max", imax), ("min", imin)):
+                v = block[local, idx]
+                values[name][kind][sl] = np.where(valid, v, np.nan)
+                when[name][kind][sl] = np.where(valid, times[idx], np.nan)
+            if with_table:
+                for kind, idx in (("max", imax), ("min", imin)):
+                    keep = local[valid]
+                    frame = {
+                        "trial": trials[sl][keep],
+                        "variable": name,
+                        "kind": kind,
+                        "time_s": times[idx[keep]],
+                        "sample": idx[keep].astype(np.int64),
+                    }
+                    for channel in channels:
+                        frame[channel] = blocks[channel][keep, idx[keep]]
+                    part = pd.DataFrame(frame)
+                    part["_order"] = keep + sl.start
+                    rows.append(part)
+        del blocks
+
+    out: dict[str, xr.DataArray] = {}
+    for name in names:
+        attrs = {k: v for k, v in ensemble[name].attrs.items() if k != "cell_methods"}
+        long_name = str(attrs.get("long_name") or name.replace("_", " "))
+        for kind in KINDS:
+            word = "maximum" if kind == "max" else "minimum"
+            out[f"{name}_{kind}"] = xr.DataArray(
+                values[name][kind], dims=(TRIAL_DIM,),
+                attrs={**attrs, "long_name": f"{long_name} (per-trial {word})", "cell_methods": f"time: {word}",
+                       "source_variable": name},
+            )
+            out[f"{name}_time_of_{kind}"] = xr.DataArray(
+                when[name][kind], dims=(TRIAL_DIM,),
+                attrs={"units": "s", "long_name": f"time of the per-trial {word} of {long_name}",
+                       "source_variable": name},
+            )
+    coords = {TRIAL_DIM: xr.Variable(TRIAL_DIM, trials, attrs=dict(ensemble[TRIAL_DIM].attrs)
+                                     if TRIAL_DIM in ensemble.coords else {})}
+    attrs = dict(ensemble.attrs)
+    attrs.update(n_trials=n_trials, n_time=n_time, layout=LAYOUT)
+    extremes = xr.Dataset(out, coords=coords, attrs=attrs)
+    table = None
+    if with_table:
+        columns = ["trial", "variable", "kind", "time_s", "sample", *channels]
+        if rows:
+            table = pd.concat(rows, ignore_index=True)
+            rank = {n: i for i, n in enumerate(names)}
+            table["_var"] = table["variable"].map(rank)
+            table["_kind"] = (table["kind"] == "min").astype(int)
+            table = table.sort_values(["_order", "_var", "_kind"], kind="stable").drop(
+                columns=["_order", "_var", "_kind"]
+            )
+            table = table[columns].reset_index(drop=True)
+        else:
+            table = pd.DataFrame({c: [] for c in columns})
+    return extremes, table
+
+
+def trial_extremes(
+    ensemble: xr.Dataset,
+    variables: Sequence[str] | None = None,
+    *,
+    max_block_bytes: int = DEFAULT_BLOCK_BYTES,
+) -> xr.Dataset:
+    """Per-trial maximum and minimum of every (or each named) variable, and when they happen."""
+    extremes, _ = _extreme_pass(ensemble, variables, max_block_bytes, with_table=False)
+    return extremes
+
+
+def cooccurrence(
+    ensemble: xr.Dataset,
+    variables: Sequence[str] | None = None,
+    *,
+    max_block_bytes: int = DEFAULT_BLOCK_BYTES,
+) -> pd.DataFrame:
+    """The long co-occurrence table: every channel's value at each channel's per-trial extreme.
+
+    ``variables`` selects whose extremes get rows; the value columns are always every channel.
+    """
+    _, table = _extreme_pass(ensemble, variables, max_block_bytes, with_table=True)
+    assert table is not None
+    return table
+
+
+# ----------------------------------------------------------------------------------------------
+# GEV fits
+# ----------------------------------------------------------------------------------------------
+
+
+def _check_sample(maxima: Any) -> np.ndarray:
+    try:
+        x = np.asarray(maxima, dtype=np.float64).ravel()
+    except (TypeError, ValueError):
+        raise FowtInputError("gev: the sample must be numbers") from None
+    x = x[np.isfinite(x)]
+    if x.size < 10:
+        raise FowtInputError(f"gev: {x.size} finite values are too few for a fit; give at least 10")
+    if np.ptp(x) == 0.0:
+        raise FowtInputError("gev: every value of the sample is the same; a GEV fit needs spread")
+    return x
+
+
+def _check_periods(return_periods: Sequence[float]) -> np.ndarray:
+    try:
+        periods = np.asarray(list(return_periods), dtype=np.float64)
+    except (TypeError, ValueError):
+        raise FowtInputError(f"return_periods: {return_periods!r} is not allowed; give numbers > 1") from None
+    if periods.ndim != 1 or periods.size == 0 or not np.all(np.isfinite(periods)) or np.any(periods <= 1.0):
+        raise FowtInputError(f"return_periods: {list(return_periods)!r} is not allowed; every value must be > 1")
+    return periods
+
+
+def _mle(x: np.ndarray, guess: tuple[float, float, float] | None = None) -> tuple[float, float, float]:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        if guess is None:
+            c, loc, scale = stats.genextreme.fit(x)
+        else:
+            c, loc, scale = stats.genextreme.fit(x, guess[0], loc=guess[1], scale=guess[2])
+    return float(c), float(loc), float(scale)
+
+
+def return_level(c: float, loc: float, scale: float, period: float | np.ndarray) -> np.ndarray:
+    """The level a per-trial maximum exceeds with probability 1/period (GEV, SciPy's shape ``c``)."""
+    return stats.genextreme.isf(1.0 / np.asarray(period, dtype=np.float64), c, loc=loc, scale=scale)
+
+
+def fit_gev(
+    maxima: Any,
+    n_boot: int = 200,
+    seed: int = 0,
+    *,
+    return_periods: Sequence[float] = DEFAULT_RETURN_PERIODS,
+    confidence: float = 0.95,
+    kind: str = "max",
+) -> dict[str, Any]:
+    """MLE GEV fit of per-trial extremes, with bootstrap CIs and return levels.
+
+    ``kind="min"`` fits the minima as maxima of ``-x`` and reports everything back on the
+    original scale: ``loc`` and the return levels are negated (a level the minimum falls *below*
+    once in N trials), ``shape_*`` and ``scale`` are those of ``-x``.
+
+    The bootstrap resamples the sample with replacement ``n_boot`` times (``numpy`` generator
+    seeded with ``seed``), refits starting from the full-sample estimate and takes the
+    ``(1 ± confidence)/2`` percentiles. Refits that fail are dropped (``n_boot_ok`` counts the
+    good ones). ``n_boot=0`` skips the bootstrap (CIs are NaN).
+
+    Returns a dict with ``kind``, ``n``, ``shape_c``, ``shape_xi``, ``loc``, ``scale``,
+    ``loglik``, ``ci`` (``{parameter: (low, high)}``), ``return_periods`` (list),
+    ``return_levels`` (``{N: level}``), ``return_level_ci`` (``{N: (low, high)}``),
+    ``confidence``, ``n_boot``, ``n_boot_ok``, ``seed``.
+    """
+    if kind not in KINDS:
+        raise FowtInputError(f"gev kind: {kind!r} is not allowed; use 'max' or 'min'")
+    if isinstance(n_boot, bool) or not isinstance(n_boot, (int, np.integer)) or n_boot < 0:
+        raise FowtInputError(f"n_boot: {n_boot!r} is not allowed; use an integer >= 0")
+    if isinstance(confidence, bool) or not isinstance(confidence, (int, float)) or not 0.0 < confidence < 1.0:
+        raise FowtInputError(f"confidence: {confidence!r} is not allowed; use a number between 0 and 1")
+    sign = 1.0 if kind == "max" else -1.0
+    x = sign * _check_sample(maxima)
+    periods = _check_periods(return_periods)
+
+    c, loc, scale = _mle(x)
+    loglik = float(np.sum(stats.genextreme.logpdf(x, c, loc=loc, scale=scale)))
+    levels = return_level(c, loc, scale, periods)
+
+    boot = np.full((int(n_boot), 3), np.nan)
+    rng = np.random.default_rng(seed)
+    for b in range(int(n_boot)):
+        resample = x[rng.integers(0, x.size, x.size)]
+        try:
+            boot[b] = _mle(resample, (c, loc, scale))
+        except (ValueError, RuntimeError, FloatingPointError):  # pragma: no cover - rare optimizer failure
+            continue
+    ok = np.all(np.isfinite(boot), axis=1) & (boot[:, 2] > 0) if n_boot else np.zeros(0, dtype=bool)
+    boot = boot[ok]
+    lo_q, hi_q = 50.0 * (1.0 - confidence), 50.0 * (1.0 + confidence)
+
+    def interval(samples: np.ndarray) -> tuple[float, float]:
+        if samples.size == 0:
+            return (math.nan, math.nan)
+        low, high = np.percentile(samples, [lo_q, hi_q])
+        return (float(low), float(high))
+
+    if boot.size:
+        boot_levels = np.stack([return_level(*row, periods) for row in boot])
+    else:
+        boot_levels = np.empty((0, periods.size))
+    ci = {
+        "shape_c": interval(boot[:, 0]),
+        "shape_xi": interval(-boot[:, 0]),
+        "loc": interval(sign * boot[:, 1]),
+        "scale": interval(boot[:, 2]),
+    }
+    level_ci = {float(p): interval(sign * boot_levels[:, i]) for i, p in enumerate(periods)}
+    return {
+        "kind": kind,
+        "n": int(x.size),
+        "shape_c": c,
+        "shape_xi": -c,
+        "loc": sign * loc,
+        "scale": scale,
+        "loglik": loglik,
+        "ci": ci,
+        "return_periods": [float(p) for p in periods],
+        "return_levels": {float(p): float(sign * v) for p, v in zip(periods, levels)},
+        "return_level_ci": level_ci,
+        "confidence": float(confidence),
+        "n_boot": int(n_boot),
+        "n_boot_ok": int(boot.shape[0]),
+        "seed": int(seed),
+    }
+
+
+def gev_pdf(fit: Mapping[str, Any], x: np.ndarray) -> np.ndarray:
+    """The fitted density at ``x`` (on the original scale, for maxima or minima)."""
+    x = np.asarray(x, dtype=np.float64)
+    if fit["kind"] == "max":
+        return stats.genextreme.pdf(x, fit["shape_c"], loc=fit["loc"], scale=fit["scale"])
+    return stats.genextreme.pdf(-x, fit["shape_c"], loc=-fit["loc"], scale=fit["scale"])
+
+
+def gev_row(variable: str, fit: Mapping[str, Any], units: str | None = None) -> dict[str, Any]:
+    """A flat table row of a :func:`fit_gev` result (``rl_<N>`` / ``rl_<N>_low`` / ``rl_<N>_high``)."""
+    row: dict[str, Any] = {"variable": variable, "kind": fit["kind"], "units": units or "", "n": fit["n"]}
+    for p in PARAMETERS:
+        row[p] = fit[p]
+        row[f"{p}_low"], row[f"{p}_high"] = fit["ci"][p]
+    row["loglik"] = fit["loglik"]
+    for period in fit["return_periods"]:
+        tag = f"rl_{period:g}"
+        row[tag] = fit["return_levels"][period]
+        row[f"{tag}_low"], row[f"{tag}_high"] = fit["return_level_ci"][period]
+    row.update(confidence=fit["confidence"], n_boot=fit["n_boot"], n_boot_ok=fit["n_boot_ok"], seed=fit["seed"])
+    return row
+
+
+@dataclass(frozen=True)
+class ExtremesSummary:
+    """:func:`summarize_extremes`' products.
+
+    ``extremes``: the :func:`trial_extremes` Dataset; ``cooccurrence``: the :func:`cooccurrence`
+    table; ``gev``: one row per (variable, kind) of :func:`gev_row`; ``fits``: the full
+    :func:`fit_gev` dicts keyed ``(variable, kind)``.
+    """
+
+    extremes: xr.Dataset
+    cooccurrence: pd.DataFrame
+    gev: pd.DataFrame
+    fits: dict[tuple[str, str], dict[str, Any]]
+
+
+def summarize_extremes(
+    ensemble: xr.Dataset,
+    variables: Sequence[str] | None = None,
+    *,
+    n_boot: int = 200,
+    seed: int = 0,
+    return_periods: Sequence[float] = DEFAULT_RETURN_PERIODS,
+    confidence: float = 0.95,
+    kinds: Sequence[str] = KINDS,
+    max_block_bytes: int = DEFAULT_BLOCK_BYTES,
+) -> ExtremesSummary:
+    """Extremes and co-occurrence of every variable (one pass), GEV fits of ``variables``' extremes.
+
+    ``variables=None`` fits every (trial, time) variable. Variables whose extremes cannot be fitted
+    (fewer than 10 finite trials, or no spread, e.g. blade pitch always reaching its 0° limit)
+    get a row with NaN parameters and the reason in ``note``.
+    """
+    for kind in kinds:
+        if kind not in KINDS:
+            raise FowtInputError(f"gev kind: {kind!r} is not allowed; use 'max' or 'min'")
+    fit_names = ensemble_variables(ensemble, variables)
+    extremes, table = _extreme_pass(ensemble, None, max_block_bytes, with_table=True)
+    assert table is not None
+    rows, fits = [], {}
+    for i, name in enumerate(fit_names):
+        for kind in kinds:
+            sample = extremes[f"{name}_{kind}"].values
+            try:
+                fit = fit_gev(sample, n_boot, seed + 1000 * i + (kind == "min"), return_periods=return_periods,
+                              confidence=confidence, kind=kind)
+            except FowtInputError as error:
+                rows.append({"variable": name, "kind": kind, "units": ensemble[name].attrs.get("units", ""),
+                             "n": int(np.isfinite(sample).sum()), "note": str(error)})
+                continue
+            fits[(name, kind)] = fit
+            rows.append({**gev_row(name, fit, ensemble[name].attrs.get("units")), "note": ""})
+    return ExtremesSummary(extremes=extremes, cooccurrence=table, gev=pd.DataFrame(rows), fits=fits)
+
+
+__all__ = [
+    "DEFAULT_RETURN_PERIODS",
+    "ExtremesSummary",
+    "cooccurrence",
+    "fit_gev",
+    "gev_pdf",
+    "gev_row",
+    "return_level",
+    "summarize_extremes",
+    "trial_extremes",
+]

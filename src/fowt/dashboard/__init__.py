@@ -1,0 +1,1 @@
+"""The Panel dashboard of a results folder."""

@@ -1,0 +1,1 @@
+"""Stochastic inputs: seeds, the environment, hub-height wind and irregular waves."""

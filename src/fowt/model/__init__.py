@@ -1,0 +1,1 @@
+"""The turbine model: physics settings, constants, rotor tables, the NumPy reference and the integrator."""

@@ -1,0 +1,1 @@
+"""The pipeline: the study config, the stage commands and the STAC catalog."""

@@ -1,0 +1,264 @@
+"""fowt.pipeline.config: validation (schema + Python), typed settings and the hashes the pipeline's paths use."""
+
+from __future__ import annotations
+
+import dataclasses
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from fowt import spec as spec_json
+from fowt.errors import FowtInputError
+from fowt.model.physics import Physics
+from fowt.model.rotor_sources import BUNDLED_TABLES, RotorSource
+from fowt.pipeline import config as cfg
+
+REPO = Path(__file__).resolve().parents[2]
+SCHEMA = yaml.safe_load((REPO / "src" / "fowt" / "data" / "config.schema.yaml").read_text())
+DEFAULT = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+
+
+def variant(name: str) -> dict:
+    return cfg.merge_config(DEFAULT, yaml.safe_load((REPO / "config" / name).read_text()))
+
+
+def with_(base: dict, **changes) -> dict:
+    """``base`` with dotted-key changes, e.g. ``with_(c, **{"run.spin_up_s": 9})``."""
+    out = cfg.merge_config(base, {})
+    for dotted, value in changes.items():
+        target = out
+        *parents, last = dotted.split(".")
+        for part in parents:
+            target[part] = dict(target.get(part) or {})
+            target = target[part]
+        target[last] = value
+    return out
+
+
+# ----------------------------------------------------------------------------------------------
+# The shipped configs
+# ----------------------------------------------------------------------------------------------
+
+
+def test_default_config_is_the_full_study():
+    study = cfg.validate_config(DEFAULT, SCHEMA, base_dir=REPO)
+    assert study.n_trials == 10_000
+    assert (study.run.duration_s, study.run.spin_up_s, study.run.dt_s, study.run.output_dt_s) == (2000.0, 500.0, 0.05, 0.5)
+    assert study.run.n_outputs == 3001
+    assert study.environment.mean_wind_mps == 20.0
+    assert study.environment.turbulence_class == "B"
+    assert study.physics.name == "paper" and study.physics == Physics()
+    assert study.rotor.path is None and len(study.rotor.sha256) == 64
+    assert study.n_trials % study.block_size == 0
+
+
+@pytest.mark.parametrize("name", ["quick.yaml", "ci.yaml"])
+def test_variants_validate_and_are_small(name):
+    study = cfg.validate_config(variant(name), SCHEMA, base_dir=REPO)
+    assert study.n_trials * study.run.n_steps <= 40 * 8000
+
+
+def test_the_paper_study_uses_the_bundled_aerodyn_table_by_default():
+    study = cfg.validate_config(DEFAULT, SCHEMA, base_dir=REPO)
+    assert DEFAULT["rotor_table"] == "aerodyn"
+    assert study.rotor == RotorSource("aerodyn", None, BUNDLED_TABLES["aerodyn"].sha256)
+    without = {k: v for k, v in DEFAULT.items() if k != "rotor_table"}
+    assert cfg.validate_config(without, SCHEMA, base_dir=REPO).rotor == study.rotor
+    rosco = cfg.validate_config(with_(DEFAULT, rotor_table="rosco"), SCHEMA, base_dir=REPO)
+    assert rosco.rotor.label == "rosco (bundled Cp_Ct_Cq.NREL5MW.txt)" and rosco.rotor.license == "Apache-2.0"
+    assert rosco.simulation_hash != study.simulation_hash
+
+
+def test_schema_lists_every_physics_setting():
+    props = SCHEMA["properties"]["physics_overrides"]["properties"]
+    assert set(props) == {f.name for f in dataclasses.fields(Physics)} - {"name"}
+
+
+def test_schema_and_python_agree_on_top_level_keys():
+    assert set(SCHEMA["properties"]) == set(cfg.TOP_LEVEL_KEYS)
+    assert set(SCHEMA["properties"]["analysis"]["properties"]) == set(cfg.ANALYSIS_KEYS)
+
+
+# ----------------------------------------------------------------------------------------------
+# Blocks and hashes
+# ----------------------------------------------------------------------------------------------
+
+
+def test_block_ranges_are_deterministic_by_index():
+    assert cfg.block_ranges(5, 2) == [(0, 2), (2, 4), (4, 5)]
+    assert cfg.block_ranges(6, 2)[:2] == cfg.block_ranges(5, 2)[:2]
+    assert cfg.block_ranges(10_000, 250)[-1] == (9750, 10_000)
+    assert cfg.block_ranges(3, 10) == [(0, 3)]
+
+
+def test_simulation_hash_ignores_trial_count_block_size_threads_and_analysis():
+    base = cfg.validate_config(variant("ci.yaml"), SCHEMA, base_dir=REPO)
+    for change in (
+        {"n_trials": 40},
+        {"block_size": 3},
+        {"threads": 2},
+        {"analysis.bands.percentiles": [5, 95]},
+        {"analysis.distributions.bins": 7},
+        {"analysis.kd_sweep.kd_count": 5},
+        {"analysis.steady.window_s": 10.0},
+    ):
+        other = cfg.validate_config(with_(variant("ci.yaml"), **change), SCHEMA, base_dir=REPO)
+        assert other.simulation_hash == base.simulation_hash, change
+
+
+@pytest.mark.parametrize(
+    "change",
+    [
+        {"physics_overrides.derivative_gain": 0.2},
+        {"physics_overrides.nearest_lookup": False},
+        {"preset": "corrected"},
+        {"environment.mean_wind_mps": 18.0},
+        {"environment.turbulence_class": "A"},
+        {"run.duration_s": 80.0},
+        {"run.dt_s": 0.025},
+        {"seed_root": 7},
+        {"wave_phases": "numpy-legacy"},
+    ],
+)
+def test_simulation_hash_changes_with_what_changes_a_trajectory(change):
+    base = cfg.validate_config(variant("ci.yaml"), SCHEMA, base_dir=REPO)
+    other = cfg.validate_config(with_(variant("ci.yaml"), **change), SCHEMA, base_dir=REPO)
+    assert other.simulation_hash != base.simulation_hash
+
+
+def test_simulation_hash_uses_resolved_physics_and_int_float_spelling_does_not_matter():
+    base = cfg.validate_config(variant("ci.yaml"), SCHEMA, base_dir=REPO)
+    same = with_(variant("ci.yaml"), **{"physics_overrides.double_drag": True, "run.duration_s": 60, "environment.mean_wind_mps": 20})
+    assert cfg.validate_config(same, SCHEMA, base_dir=REPO).simulation_hash == base.simulation_hash
+
+
+def test_rotor_table_is_hashed_by_content_not_path(tmp_path):
+    bundled = RotorSource.resolve("aerodyn").file()
+    copy = tmp_path / "table.nc"
+    copy.write_bytes(bundled.read_bytes())
+    base = cfg.validate_config(variant("ci.yaml"), SCHEMA, base_dir=REPO)
+    moved = cfg.validate_config(with_(variant("ci.yaml"), rotor_table=str(copy)), SCHEMA, base_dir=REPO)
+    assert moved.simulation_hash == base.simulation_hash
+    copy.write_bytes(bundled.read_bytes() + b"\n# changed\n")
+    changed = cfg.validate_config(with_(variant("ci.yaml"), rotor_table=str(copy)), SCHEMA, base_dir=REPO)
+    assert changed.simulation_hash != base.simulation_hash
+
+
+def test_steady_spec_ignores_environment_and_kd_spec_ignores_run_length():
+    base = cfg.validate_config(variant("ci.yaml"), SCHEMA, base_dir=REPO)
+    windier = cfg.validate_config(with_(variant("ci.yaml"), **{"environment.mean_wind_mps": 15.0}), SCHEMA, base_dir=REPO)
+    assert windier.steady_spec() == base.steady_spec()
+    assert windier.kd_sweep_spec() != base.kd_sweep_spec()
+    longer = cfg.validate_config(with_(variant("ci.yaml"), **{"run.duration_s": 80.0}), SCHEMA, base_dir=REPO)
+    assert longer.kd_sweep_spec() == base.kd_sweep_spec()
+
+
+def test_physics_round_trips_through_json():
+    study = cfg.validate_config(with_(variant("ci.yaml"), **{"physics_overrides.fixed_blade_pitch_rad": 0.3}), SCHEMA)
+    assert spec_json.physics_from_dict(spec_json.to_plain(study.physics)) == study.physics
+    assert spec_json.environment_from_dict(spec_json.to_plain(study.environment)) == study.environment
+    assert spec_json.run_from_dict(spec_json.to_plain(study.run)) == study.run
+
+
+def test_config_hash_is_canonical():
+    assert cfg.config_hash({"a": 1, "b": [1, 2]}) == cfg.config_hash({"b": (1, 2), "a": 1})
+    assert len(cfg.config_hash({})) == cfg.HASH_LENGTH
+
+
+# ----------------------------------------------------------------------------------------------
+# Bad input: one line naming the field and what is allowed, with and without the schema layer
+# ----------------------------------------------------------------------------------------------
+
+BAD = [
+    ({"bogus": 1}, "unknown key 'bogus'"),
+    ({"n_trials": -5}, "n_trials: -5 is not allowed; use an integer from 1 to 1000000"),
+    ({"n_trials": 0}, "n_trials: 0"),
+    ({"n_trials": "many"}, "n_trials: 'many'"),
+    ({"n_trials": True}, "n_trials: true"),
+    ({"block_size": 2.5}, "block_size: 2.5"),
+    ({"seed_root": -1}, "seed_root: -1"),
+    ({"preset": "betti"}, "preset: 'betti'"),
+    ({"wave_phases": "legacy"}, "wave_phases: 'legacy'"),
+    ({"physics_overrides.double_drag": "yes"}, "physics_overrides.double_drag: 'yes'"),
+    ({"physics_overrides.not_a_switch": True}, "unknown key 'not_a_switch'"),
+    ({"physics_overrides.wave_components": 1}, "wave_components"),
+    ({"environment.mean_wind_mps": 0}, "environment.mean_wind_mps: 0"),
+    ({"environment.turbulence_class": "D"}, "environment.turbulence_class: 'D'"),
+    ({"environment.wind_model": "kaimal"}, "environment.wind_model: 'kaimal'"),
+    ({"environment.gusts": 1}, "unknown key 'gusts'"),
+    ({"run.spin_up_s": 60.0}, "run.spin_up_s: 60.0 is not allowed; it must be shorter than run.duration_s"),
+    ({"run.spin_up_s": 500.0}, "run.spin_up_s: 500.0"),
+    ({"run.dt_s": 0.03}, "a whole number of steps of run.dt_s"),
+    ({"run.dt_s": -0.05}, "run.dt_s: -0.05"),
+    ({"run.output_dt_s": 0.01}, "run.output_dt_s"),
+    ({"threads": 0}, "threads: 0"),
+    ({"analysis.bands.percentiles": [10, 150]}, "analysis.bands.percentiles[1]: 150"),
+    ({"analysis.bands.percentiles": []}, "analysis.bands.percentiles"),
+    ({"analysis.bands.percentiles": [50, 50]}, "analysis.bands.percentiles"),
+    ({"analysis.bands.percentiles": "50"}, "analysis.bands.percentiles: '50'"),
+    ({"analysis.distributions.bins": 0}, "analysis.distributions.bins: 0"),
+    ({"analysis.distributions.stride": 1000}, "analysis.distributions.stride: 1000"),
+    ({"analysis.steady.window_s": 100.0}, "analysis.steady.window_s: 100.0"),
+    ({"analysis.kd_sweep.kd_max": 0.05}, "analysis.kd_sweep.kd_max: 0.05"),
+    ({"analysis.kd_sweep.kd_count": 0}, "analysis.kd_sweep.kd_count: 0"),
+    ({"analysis.other": {}}, "unknown key 'other'"),
+    ({"rotor_table": "no/such/table.nc"}, "rotor_table: 'no/such/table.nc'"),
+    ({"rotor_table": "table.csv"}, "rotor_table: 'table.csv'"),
+    ({"rotor_table": None}, "rotor_table: null"),
+    ({"rotor_table": "bundled"}, "rotor_table: 'bundled' is not allowed; use 'aerodyn' or 'rosco'"),
+]
+
+
+@pytest.mark.parametrize("use_schema", [True, False], ids=["schema", "python"])
+@pytest.mark.parametrize("change, expected", BAD, ids=[next(iter(c)) + "=" + repr(next(iter(c.values()))) for c, _ in BAD])
+def test_bad_values_give_one_line_naming_the_field(change, expected, use_schema):
+    with pytest.raises(FowtInputError) as info:
+        cfg.validate_config(with_(variant("ci.yaml"), **change), SCHEMA if use_schema else None, base_dir=REPO)
+    message = str(info.value)
+    assert "\n" not in message
+    assert message.startswith("config: ")
+    assert expected in message
+    assert "allowed" in message or "must" in message
+
+
+def test_missing_keys_are_named():
+    broken = variant("ci.yaml")
+    del broken["run"]["dt_s"]
+    for schema in (SCHEMA, None):
+        with pytest.raises(FowtInputError, match=r"missing key 'dt_s' in run"):
+            cfg.validate_config(broken, schema)
+
+
+def test_not_a_mapping():
+    with pytest.raises(FowtInputError, match="mapping"):
+        cfg.validate_config(["n_trials", 4], SCHEMA)
+
+
+def test_describe_covers_the_schema_shapes():
+    assert cfg.describe({"type": "integer", "minimum": 1, "maximum": 9}) == "an integer from 1 to 9"
+    assert cfg.describe({"type": "number", "exclusiveMinimum": 0}) == "a number > 0"
+    assert cfg.describe({"enum": ["a", "b"]}) == "one of 'a', 'b'"
+    assert cfg.describe({"type": ["number", "null"], "exclusiveMinimum": 0}) == "a number > 0 or null"
+    assert "list" in cfg.describe({"type": "array", "items": {"type": "number"}, "minItems": 1})
+
+
+# ----------------------------------------------------------------------------------------------
+# fowt check-config (the same validation from the command line)
+# ----------------------------------------------------------------------------------------------
+
+
+def _stages(*args):
+    return subprocess.run([sys.executable, "-m", "fowt.pipeline.stages", *args], capture_output=True, text=True, cwd=REPO, check=False)
+
+
+def test_check_config_command():
+    ok = _stages("check-config", "--configfile", str(REPO / "config" / "ci.yaml"), "--config", "n_trials=5")
+    assert ok.returncode == 0, ok.stderr
+    assert "5 trials in 3 blocks of 2" in ok.stdout
+    bad = _stages("check-config", "--config", "run.spin_up_s=3000")
+    assert bad.returncode == 2
+    assert bad.stderr.strip().count("\n") == 0
+    assert bad.stderr.startswith("fowt: error: config: run.spin_up_s: 3000")
