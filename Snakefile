@@ -2,7 +2,8 @@
 # `snakemake -c2 --configfile config/quick.yaml` is a one-minute demo. See docs/pipeline.md.
 #
 # This file only loads and validates the config and includes the stages; the rules live in
-# workflow/rules/*.smk and shell out to `fowt <stage>` (src/fowt/stages.py).
+# workflow/rules/*.smk and shell out to `fowt <stage>` (src/fowt/pipeline/stages/); their paths
+# come from the products registry (src/fowt/pipeline/products.py).
 
 import sys
 from pathlib import Path
@@ -26,7 +27,8 @@ from fowt.errors import FowtInputError
 DEFAULT_CONFIG = Path(workflow.basedir) / "config" / "config.yaml"  # = fowt.pipeline.config.default_config_path()
 config.update(fowt.pipeline.config.merge_config(yaml.safe_load(DEFAULT_CONFIG.read_text(encoding="utf-8")), config))
 
-# Validate every field (JSON schema, then the consistency checks) before any job is planned:
+# Validate every field (the study model fowt.pipeline.study: keys, types, ranges and the rules
+# relating them; config.schema.yaml is generated from it) before any job is planned:
 # one line naming the field and what is allowed, exit status 2, nothing in results/ touched.
 SCHEMA = fowt.pipeline.config.default_schema_path()
 try:
@@ -34,6 +36,8 @@ try:
 except FowtInputError as exc:
     print(f"fowt: error: {' '.join(str(exc).split())}", file=sys.stderr)
     sys.exit(2)
+for warning in STUDY.warnings():
+    print(f"fowt: warning: {warning}", file=sys.stderr)
 
 
 include: "workflow/rules/common.smk"
@@ -62,10 +66,5 @@ localrules: all, simulation_spec, rotor_table, seeds, catalog, spectra, reruns
 
 rule all:
     input:
-        CATALOG,
-        ENSEMBLE,
-        PRODUCTS,
-        TABLES,
-        FIGURE_FILES,
-        FIGURE_DIRS,
+        STUDY_PRODUCTS,
     default_target: True

@@ -186,14 +186,15 @@ def drop_page_cache_hint() -> None:
 
 
 def server_side(folder: Path, block_size: int, n_trials: int) -> dict[str, float]:
-    from fowt.dashboard import views as dashboard
+    from fowt.dashboard.data import open_results
+    from fowt.dashboard.views import Dashboard
 
     out: dict[str, float] = {}
     t = time.perf_counter()
-    results = dashboard.open_results(folder)
+    results = open_results(folder)
     out["open_results_s"] = time.perf_counter() - t
     t = time.perf_counter()
-    app = dashboard.Dashboard(results)
+    app = Dashboard(results)
     out["build_page_s"] = time.perf_counter() - t
     cold, warm = [], []
     for k in range(1, 6):

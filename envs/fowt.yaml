@@ -25,4 +25,5 @@ dependencies:
   - matplotlib-base >=3.8
   - pyyaml >=6.0
   - jsonschema >=4.20
+  - pydantic >=2.6
   - pystac >=1.10

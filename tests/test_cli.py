@@ -103,3 +103,16 @@ def test_wind_series_shorter_than_run(tmp_path):
 def test_bad_output_suffix(tmp_path):
     result = run_cli("simulate", *FAST, "--out", str(tmp_path / "x.csv"))
     assert result.returncode == 2 and ".nc or .zarr" in result.stderr
+
+
+def test_an_interrupted_simulate_leaves_no_output(tmp_path, monkeypatch):
+    """``--out`` is written by fowt.store's atomic writer: a crash leaves neither the file nor a temporary."""
+    real = xr.Dataset.to_netcdf
+
+    def crash(self, target, *args, **kwargs):
+        real(self, target, *args, **kwargs)
+        raise KeyboardInterrupt("killed")
+
+    monkeypatch.setattr(xr.Dataset, "to_netcdf", crash)
+    assert cli.main(["simulate", *FAST, "--out", str(tmp_path / "run.nc")]) == 130
+    assert list(tmp_path.iterdir()) == []

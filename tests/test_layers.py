@@ -97,7 +97,7 @@ def test_no_import_circle_between_modules():
 
 
 #: Modules still over the size limit, each to be split by idea; none may be added.
-STILL_TOO_LONG = {"fowt.dashboard.views", "fowt.pipeline.config", "fowt.pipeline.stages"}
+STILL_TOO_LONG: set[str] = set()
 
 
 def test_at_most_a_dozen_modules_at_the_top_and_none_over_800_lines():

@@ -211,3 +211,66 @@ def test_write_dataset_products(tmp_path):
     assert back.attrs["product"] == "bands" and json.loads(back.attrs["settings"]) == {"a": 1}
     assert back.surge.dtype == np.float64
     xr.testing.assert_identical(back.surge.load().drop_attrs(), ds.surge.drop_attrs())
+
+
+# ----------------------------------------------------------------------------------------------
+# The one atomic writer (.zarr and .nc) and the per-event netCDF files
+# ----------------------------------------------------------------------------------------------
+
+
+def small_dataset() -> xr.Dataset:
+    return xr.Dataset(
+        {"surge": (("time",), np.arange(4.0), {"units": "m", "long_name": "surge"})},
+        coords={"time": ("time", np.arange(4) * 0.5, {"units": "s", "long_name": "time"})},
+        attrs={"note": "x"},
+    )
+
+
+@pytest.mark.parametrize("name", ["out.zarr", "out.nc"])
+def test_write_atomically_writes_zarr3_or_netcdf4_and_replaces_the_old_output(tmp_path, name):
+    path = tmp_path / name
+    store.write_atomically(small_dataset(), path)
+    store.write_atomically(small_dataset().assign(surge=lambda ds: ds.surge * 2), path)
+    back = xr.open_zarr(path) if name.endswith(".zarr") else xr.open_dataset(path)
+    np.testing.assert_array_equal(back.surge.values, np.arange(4.0) * 2)
+    if name.endswith(".zarr"):
+        root = json.loads((path / "zarr.json").read_text())
+        assert root["zarr_format"] == 3 and "consolidated_metadata" in root
+    else:
+        assert path.read_bytes()[:8] == b"\x89HDF\r\n\x1a\n"  # netCDF-4 is HDF5
+    assert sorted(p.name for p in tmp_path.iterdir()) == [name]
+
+
+@pytest.mark.parametrize("name, method", [("out.zarr", "to_zarr"), ("out.nc", "to_netcdf")])
+def test_a_crash_while_writing_leaves_nothing_under_the_final_name(tmp_path, monkeypatch, name, method):
+    real = getattr(xr.Dataset, method)
+
+    def crash(self, target, *args, **kwargs):
+        real(self, target, *args, **kwargs)  # the whole output is on disk ...
+        raise KeyboardInterrupt("killed")  # ... but the writer dies before the rename
+
+    monkeypatch.setattr(xr.Dataset, method, crash)
+    with pytest.raises(KeyboardInterrupt):
+        store.write_atomically(small_dataset(), tmp_path / name)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_write_atomically_refuses_other_suffixes(tmp_path):
+    with pytest.raises(FowtInputError, match=r"\.zarr.*\.nc"):
+        store.write_atomically(small_dataset(), tmp_path / "out.csv")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_write_netcdf_makes_attributes_netcdf_safe_and_compresses(tmp_path):
+    path = store.write_netcdf(small_dataset(), tmp_path / "event.nc",
+                              attrs={"ok": True, "none": None, "settings": {"a": 1}, "names": ["a", "b"], "numbers": [1, 2]})
+    back = xr.open_dataset(path)
+    assert back.attrs["ok"] == 1 and back.attrs["none"] == "" and back.attrs["note"] == "x"
+    assert json.loads(back.attrs["settings"]) == {"a": 1} and json.loads(back.attrs["names"]) == ["a", "b"]
+    np.testing.assert_array_equal(back.attrs["numbers"], [1, 2])
+    assert back.surge.encoding["zlib"] and back.surge.encoding["complevel"] == 4
+
+
+def test_join_location_inside_a_folder_or_url(tmp_path):
+    assert store.join_location(tmp_path, "events/x/verdict.json") == str(tmp_path / "events" / "x" / "verdict.json")
+    assert store.join_location("http://h:1/results/", "bands.zarr") == "http://h:1/results/bands.zarr"

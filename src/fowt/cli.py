@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import shutil
 import sys
 import warnings
 from collections.abc import Sequence
@@ -16,13 +15,14 @@ from fowt.dashboard import server as dashboard_server
 from fowt.errors import FowtInputError
 from fowt.inputs.environment import TURBULENCE_CLASSES, WIND_MODELS, Environment
 from fowt.inputs.seeds import check_root_seed, stream_rng
-from fowt.inputs.waves import PHASE_METHODS, legacy_phases_rad, make_wave_field, stream_phases_rad
+from fowt.inputs.waves import DEFAULT_PHASE_METHOD, PHASE_METHODS, legacy_phases_rad, make_wave_field, stream_phases_rad
 from fowt.inputs.wind import hold_on_steps, read_wind_series
 from fowt.model.physics import PRESETS, QUIRK_SWITCHES, Physics, preset
 from fowt.model.rotor import rotor_table
 from fowt.model.rotor_sources import DEFAULT_ROTOR_TABLE
 from fowt.model.run import RunSettings
 from fowt.pipeline import stages
+from fowt.store import write_atomically
 
 OUTPUT_SUFFIXES = (".nc", ".zarr")
 
@@ -80,7 +80,7 @@ def _simulate_parser(subparsers: argparse._SubParsersAction) -> None:
     sea.add_argument("--wave-seed", type=int, metavar="N",
                      help="one wave seed for every trial (default: each trial's own wave stream)")
     sea.add_argument("--still-water", action="store_true", help="no waves")
-    waves.add_argument("--wave-phases", choices=PHASE_METHODS, default="seedsequence",
+    waves.add_argument("--wave-phases", choices=PHASE_METHODS, default=DEFAULT_PHASE_METHOD,
                        help="phase draw: 'seedsequence' (fowt's streams) or 'numpy-legacy' (np.random.seed(s); "
                             "2π·rand(N), to reproduce the paper's published seeds) (default: seedsequence)")
     waves.add_argument("--wave-reference-wind", type=float, metavar="MPS",
@@ -164,24 +164,8 @@ def _check_output(path: Path) -> None:
 
 
 def write_dataset(ds, path: Path) -> None:
-    """Write ``ds`` to .nc or .zarr atomically: a temporary sibling, then a rename."""
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        if path.suffix == ".zarr":
-            with warnings.catch_warnings():
-                # consolidated metadata is what lets the store open over plain HTTP
-                warnings.filterwarnings("ignore", message="Consolidated metadata", category=UserWarning)
-                ds.to_zarr(tmp, mode="w", consolidated=True, zarr_format=3)
-        else:
-            ds.to_netcdf(tmp, engine="netcdf4")
-        if path.is_dir():
-            shutil.rmtree(path)
-        os.replace(tmp, path)
-    finally:
-        if tmp.is_dir():
-            shutil.rmtree(tmp)
-        elif tmp.exists():
-            tmp.unlink()
+    """Write ``ds`` to .nc or .zarr atomically (:func:`fowt.store.write_atomically`: a temporary sibling, then a rename)."""
+    write_atomically(ds, path)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:

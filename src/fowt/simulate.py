@@ -107,7 +107,7 @@ def simulate_trials(
     environment: Environment,
     run: RunSettings,
     rotor_table: RotorTable,
-    wave_phases: str = "seedsequence",
+    wave_phases: str = wv.DEFAULT_PHASE_METHOD,
     threads: int | None = None,
     progress: bool = True,
 ) -> xr.Dataset:

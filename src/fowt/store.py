@@ -1,4 +1,4 @@
-"""Zarr v3 stores of the pipeline: atomic block writes, the ensemble over all blocks, opening results.
+"""Zarr v3 stores and netCDF files of the pipeline: atomic writes, the ensemble over all blocks, opening results.
 
 Layout of a results folder (see docs/pipeline.md for the whole map)::
 
@@ -13,7 +13,12 @@ trajectories (Blosc/zstd, byte shuffle). A block has one chunk: all its trials Ã
 Writes are atomic: a store is written to ``<name>.tmp-<pid>`` beside its final path and renamed
 into place with :func:`os.replace` only once complete, so a reader (or a restarted pipeline)
 sees either the whole store or none of it. Leftovers of killed writers are removed by the next
-writer of the same path.
+writer of the same path. :func:`write_atomically` is the one writer of an xarray dataset to a
+``.zarr`` store or a ``.nc`` file; :func:`write_block`, :func:`write_dataset` and
+:func:`write_netcdf` prepare a block, an analysis product or a per-event file for it.
+
+xarray loads on first use (it is slow to import), so the layout constants here stay cheap to
+import for the Snakefile.
 
 The ensemble store reuses the blocks' encoded chunks: a full block's single chunk file *is*
 chunk k of the ensemble array (same chunk shape, same codecs), so it is hard-linked (copied when
@@ -30,12 +35,14 @@ import shutil
 import warnings
 from collections.abc import Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import xarray as xr
 
 from fowt.errors import FowtInputError
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 ENSEMBLE_STORE = "ensemble.zarr"
 BLOCKS_DIR = "blocks"
@@ -54,9 +61,10 @@ def _compressors() -> list[Any]:
 
 @contextlib.contextmanager
 def _quiet() -> Iterator[None]:
-    """Silence zarr's note that consolidated metadata is not (yet) in the v3 spec."""
+    """Silence zarr's notes that consolidated metadata and fixed-width strings are not (yet) in the v3 spec."""
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*[Cc]onsolidated metadata.*")
+        warnings.filterwarnings("ignore", message=r".*does not have a Zarr V3 specification.*")
         yield
 
 
@@ -152,9 +160,28 @@ def _fsync_dir(directory: Path) -> None:
 
 
 def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically."""
     path = Path(path)
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
+    return path
+
+
+def write_atomically(ds: xr.Dataset, path: str | os.PathLike, *, encoding: Mapping[str, Any] | None = None) -> Path:
+    """Write ``ds`` to ``path`` atomically: a ``.zarr`` store (Zarr v3, consolidated metadata) or a
+    ``.nc`` file (netCDF-4), with xarray's per-variable ``encoding``.
+
+    The dataset is written to a temporary sibling (:func:`atomic_path`) and renamed onto ``path``
+    once complete, so a crash never leaves a partial output under the final name.
+    """
+    path = Path(path)
+    if path.suffix not in (".zarr", ".nc"):
+        raise FowtInputError(f"{path}: not a dataset file name; use .zarr (Zarr v3) or .nc (netCDF-4)")
+    with atomic_path(path) as tmp, _quiet():
+        if path.suffix == ".zarr":
+            ds.to_zarr(tmp, mode="w-", zarr_format=3, consolidated=True, encoding=encoding)
+        else:
+            ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
     return path
 
 
@@ -223,10 +250,7 @@ def write_block(ds: xr.Dataset, path: str | os.PathLike, attrs: Mapping[str, Any
     if TRIAL_DIM not in ds.dims or TIME_DIM not in ds.dims:
         raise FowtInputError(f"block: dataset needs dims ({TRIAL_DIM}, {TIME_DIM}); it has {tuple(ds.dims)}")
     prepared, encoding = prepare_block(ds, attrs)
-    path = Path(path)
-    with atomic_path(path) as tmp, _quiet():
-        prepared.to_zarr(tmp, mode="w-", zarr_format=3, consolidated=True, encoding=encoding)
-    return path
+    return write_atomically(prepared, path, encoding=encoding)
 
 
 def write_dataset(ds: xr.Dataset, path: str | os.PathLike, attrs: Mapping[str, Any] | None = None) -> Path:
@@ -242,10 +266,42 @@ def write_dataset(ds: xr.Dataset, path: str | os.PathLike, attrs: Mapping[str, A
         for name, var in ds.variables.items()
         if np.issubdtype(var.dtype, np.number) and var.ndim > 0
     }
-    path = Path(path)
-    with atomic_path(path) as tmp, _quiet():
-        ds.to_zarr(tmp, mode="w-", zarr_format=3, consolidated=True, encoding=encoding)
-    return path
+    return write_atomically(ds, path, encoding=encoding)
+
+
+def _netcdf_attrs(attrs: Mapping[str, Any]) -> dict[str, Any]:
+    """Attributes netCDF can hold: strings and numbers (mappings and lists of strings as JSON, booleans as 0/1)."""
+    out: dict[str, Any] = {}
+    for key, value in attrs.items():
+        if isinstance(value, (bool, np.bool_)):
+            value = int(value)
+        elif isinstance(value, np.generic):
+            value = value.item()
+        elif value is None:
+            value = ""
+        elif isinstance(value, Mapping) or (
+            isinstance(value, (list, tuple)) and not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)
+        ):
+            value = json.dumps(value, sort_keys=True, default=str)
+        elif isinstance(value, Path):
+            value = str(value)
+        out[str(key)] = value
+    return out
+
+
+def write_netcdf(ds: xr.Dataset, path: str | os.PathLike, attrs: Mapping[str, Any] | None = None) -> Path:
+    """Write a per-event file atomically (netCDF-4, numeric data zlib-compressed, attributes made netCDF-safe)."""
+    ds = ds.copy()
+    ds.attrs = _netcdf_attrs({**ds.attrs, **(attrs or {})})
+    for var in ds.variables.values():
+        var.attrs = _netcdf_attrs(var.attrs)
+        var.encoding = {}
+    encoding = {
+        name: {"zlib": True, "complevel": 4}
+        for name, var in ds.data_vars.items()
+        if var.ndim > 0 and var.dtype.kind in "fiu"
+    }
+    return write_atomically(ds, path, encoding=encoding)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -276,6 +332,7 @@ def build_ensemble(
     ``seeds`` (columns ``trial``, ``wind_seed``, ``wave_seed``, e.g. the seeds stage's table) are
     checked against the seeds each block recorded. Returns the output path.
     """
+    import xarray as xr
     import zarr
 
     if not blocks:
@@ -419,19 +476,26 @@ def _is_url(location: str) -> bool:
     return "://" in location
 
 
+def join_location(results: str | os.PathLike, relative: str) -> str:
+    """``relative`` (``/``-separated) inside the results folder ``results``: a path, or a URL when ``results`` is one."""
+    text = os.fspath(results)
+    if _is_url(text):
+        return f"{text.rstrip('/')}/{relative}"
+    return str(Path(text) / relative)
+
+
 def product_location(results: str | os.PathLike, store_name: str) -> str:
     """The store ``store_name`` inside ``results`` (a folder or URL), or ``results`` itself if it is a ``.zarr``."""
-    text = os.fspath(results)
-    stripped = text.rstrip("/")
+    stripped = os.fspath(results).rstrip("/")
     if stripped.endswith(".zarr"):
         return stripped
-    if _is_url(text):
-        return f"{stripped}/{store_name}"
-    return str(Path(text) / store_name)
+    return join_location(results, store_name)
 
 
 def open_store(location: str | os.PathLike, *, storage_options: Mapping[str, Any] | None = None, **kwargs: Any) -> xr.Dataset:
     """Open one of fowt's Zarr stores (a path or an http(s)/fsspec URL) with consolidated metadata."""
+    import xarray as xr
+
     location = os.fspath(location)
     kwargs.setdefault("chunks", None)
     if not _is_url(location) and not Path(location).exists():

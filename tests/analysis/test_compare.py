@@ -36,14 +36,21 @@ def test_statistics_match_the_definitions_sample_by_sample():
 def test_a_study_against_itself_differs_by_nothing():
     table = compare_ensembles(ensemble(), ensemble(), ("x", "y"), n_boot=20)
     assert list(table["statistic"].unique()) == list(STATISTICS) and len(table) == len(CHANNELS) * 3
-    np.testing.assert_array_equal(table[["relative_difference", "ci_low", "ci_high"]].to_numpy(), 0.0)
+    np.testing.assert_array_equal(table[["difference", "relative_difference", "ci_low", "ci_high"]].to_numpy(), 0.0)
     np.testing.assert_array_equal(table["x"], table["y"])
 
 
 def test_a_scaled_study_shows_the_scale_in_every_statistic_with_a_tight_interval():
-    table = compare_ensembles(ensemble(), ensemble(scale=1.1), n_boot=30, stride=3)
-    np.testing.assert_allclose(table["relative_difference"], 0.1, rtol=1e-9)
-    np.testing.assert_allclose(table[["ci_low", "ci_high"]].to_numpy(), 0.1, rtol=1e-9)
+    a, b = ensemble(), ensemble(scale=1.1)
+    table = compare_ensembles(a, b, n_boot=30, stride=3)
+    spread = table[table["statistic"] != "median"]
+    np.testing.assert_allclose(spread["relative_difference"], 0.1, rtol=1e-9)
+    np.testing.assert_allclose(spread[["ci_low", "ci_high"]].to_numpy(), 0.1, rtol=1e-9)
+    np.testing.assert_allclose(table["difference"], table["b"] - table["a"], rtol=1e-12)
+    # a median's shift is measured in the reference's band widths (a median may be zero)
+    medians = table[table["statistic"] == "median"].set_index("channel")
+    widths = table[table["statistic"] == "band_width"].set_index("channel")
+    np.testing.assert_allclose(medians["relative_difference"], 0.1 * medians["a"] / widths["a"], rtol=1e-9)
 
 
 def test_an_independent_study_gets_an_interval_that_covers_its_difference():
@@ -69,8 +76,9 @@ def test_fowt_compare_writes_the_table_and_the_figure(tmp_path, capsys):
                      "--output", str(out), "--figure", str(figure), "--n-boot", "10", "--stride", "2"])
     assert code == 0
     table = pd.read_csv(out)
-    assert list(table.columns) == ["channel", "units", "statistic", "A", "B", "relative_difference", "ci_low", "ci_high"]
-    np.testing.assert_allclose(table["relative_difference"], 0.05, rtol=1e-5)
+    assert list(table.columns) == ["channel", "units", "statistic", "A", "B", "difference", "relative_difference",
+                                   "ci_low", "ci_high"]
+    np.testing.assert_allclose(table[table["statistic"] == "band_width"]["relative_difference"], 0.05, rtol=1e-5)
     assert figure.stat().st_size > 0
     assert "band_width" in capsys.readouterr().out
     assert cli.main(["compare", str(tmp_path / "a"), str(tmp_path / "b"), "--output", str(tmp_path / "x.txt")]) == 2

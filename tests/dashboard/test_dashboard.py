@@ -20,7 +20,22 @@ import xarray as xr
 pytest.importorskip("panel")
 
 from fowt import store
-from fowt.dashboard import views as fd
+from fowt.dashboard.catalog import DashboardError, read_catalog
+from fowt.dashboard.channels import CHANNEL_ORDER, DEFAULT_CHANNELS, PAPER_CHANNELS
+from fowt.dashboard.data import (
+    EVENT_CONTEXT_S,
+    EVENT_WINDOW_S,
+    HEAVE_PITCH_BINS,
+    STATE_SAMPLE_STRIDE,
+    TRAJECTORY_CACHE,
+    Results,
+    default_results_dir,
+    normalize_events,
+    open_results,
+    verdict_markdown,
+)
+from fowt.dashboard.state import DashboardState
+from fowt.dashboard.views import Dashboard, build_app, trial_from_query
 from fowt.pipeline import catalog as fcatalog
 
 N_TRIALS = 6
@@ -41,9 +56,9 @@ EVENT_PRODUCTS = {"events": "events.csv", "spectra": "spectra.zarr", "reruns": "
 
 
 def display_window(row: int) -> tuple[float, float]:
-    """What the page shows for EVENT_ROWS[row]: the region widened (fowt.dashboard.views.normalize_events)."""
+    """What the page shows for EVENT_ROWS[row]: the region widened (fowt.dashboard.data.normalize_events)."""
     *_, start, end = EVENT_ROWS[row]
-    pad = max(fd.EVENT_CONTEXT_S, 0.5 * (end - start))
+    pad = max(EVENT_CONTEXT_S, 0.5 * (end - start))
     return max(0.0, start - pad), min(DURATION_S - SPIN_UP_S, end + pad)
 
 
@@ -61,7 +76,7 @@ def _setup():
 def write_event_products(results: Path, setup) -> None:
     """The events table, the events' spectra and their re-runs, made with fowt.events/spectra/reruns.
 
-    Layout (the one fowt.dashboard.views reads, docs/dashboard.md): the table has fowt.analysis.events'
+    Layout (the one fowt.dashboard.data reads, docs/dashboard.md): the table has fowt.analysis.events'
     columns; ``spectra.zarr`` stacks fowt.analysis.spectra.event_spectra along ``event`` and
     ``reruns.zarr`` every fowt.analysis.reruns.run_reruns trajectory along ``run``, both identified by
     the coordinates event_id, trial, category, rank (and family, realization, label, reason for
@@ -167,8 +182,8 @@ def results_dir(tmp_path_factory) -> Path:
 
 
 @pytest.fixture()
-def results(results_dir) -> fd.Results:
-    return fd.Results(fd.read_catalog(results_dir))
+def results(results_dir) -> Results:
+    return Results(read_catalog(results_dir))
 
 
 @pytest.fixture()
@@ -184,7 +199,7 @@ def copy_results(results_dir, tmp_path) -> Path:
 
 
 def test_catalog_lists_the_products_inside_the_folder(results_dir):
-    cat = fd.read_catalog(results_dir)
+    cat = read_catalog(results_dir)
     assert {"ensemble", "bands", "distributions", "events"} <= set(cat.products)
     assert cat.product("ensemble").path == (results_dir / "ensemble.zarr").resolve()
     assert cat.product("bands").path == (results_dir / "bands.zarr").resolve()
@@ -195,23 +210,23 @@ def test_catalog_lists_the_products_inside_the_folder(results_dir):
 
 
 def test_missing_folder_says_what_and_which_command(tmp_path):
-    with pytest.raises(fd.DashboardError) as info:
-        fd.read_catalog(tmp_path / "nowhere")
+    with pytest.raises(DashboardError) as info:
+        read_catalog(tmp_path / "nowhere")
     text = str(info.value)
     assert "No results folder" in text and "snakemake -c2" in text
 
 
 def test_folder_without_catalog_says_which_command(copy_results):
     shutil.rmtree(copy_results / "catalog")
-    with pytest.raises(fd.DashboardError) as info:
-        fd.read_catalog(copy_results)
+    with pytest.raises(DashboardError) as info:
+        read_catalog(copy_results)
     assert "No catalog" in str(info.value) and "snakemake -c2 results/catalog" in str(info.value)
 
 
 def test_unreadable_catalog_is_a_problem_not_a_traceback(copy_results):
     (copy_results / "catalog" / "catalog.json").write_text("{not json", encoding="utf-8")
-    with pytest.raises(fd.DashboardError, match="unreadable"):
-        fd.read_catalog(copy_results)
+    with pytest.raises(DashboardError, match="unreadable"):
+        read_catalog(copy_results)
 
 
 def test_hrefs_outside_the_folder_are_never_opened(copy_results, tmp_path):
@@ -221,22 +236,22 @@ def test_hrefs_outside_the_folder_are_never_opened(copy_results, tmp_path):
     doc = json.loads(item.read_text())
     doc["assets"]["data"]["href"] = "../../../outside.zarr"
     item.write_text(json.dumps(doc))
-    cat = fd.read_catalog(copy_results)
+    cat = read_catalog(copy_results)
     assert "bands" not in cat.products
     assert any("outside the results folder" in p.what for p in cat.problems)
     # an absolute href elsewhere is refused too
     doc["assets"]["data"]["href"] = str(outside)
     item.write_text(json.dumps(doc))
-    assert "bands" not in fd.read_catalog(copy_results).products
+    assert "bands" not in read_catalog(copy_results).products
     # and the page shows the trajectories without bands, saying what is missing
-    res = fd.Results(fd.read_catalog(copy_results))
+    res = Results(read_catalog(copy_results))
     assert res.bands() is None
     assert "bands.zarr" in res.bands_problem().what
 
 
 def test_a_product_not_in_the_catalog_is_not_opened_even_if_present(copy_results):
     build_catalog(copy_results, with_events=False)
-    res = fd.Results(fd.read_catalog(copy_results))
+    res = Results(read_catalog(copy_results))
     assert (copy_results / EVENT_PRODUCTS["events"]).exists()
     assert res.events() is None
     problem = res.events_problem()
@@ -262,22 +277,22 @@ def test_trajectory_is_the_stored_trial(results, results_dir):
 
 def test_trajectory_rejects_unknown_trials_and_channels(results):
     for bad in (-1, N_TRIALS, "3; rm -rf /", None, 2.5, "../../etc/passwd"):
-        with pytest.raises(fd.DashboardError, match="not in the ensemble"):
+        with pytest.raises(DashboardError, match="not in the ensemble"):
             results.trajectory(bad)
-    with pytest.raises(fd.DashboardError, match="Channel"):
+    with pytest.raises(DashboardError, match="Channel"):
         results.trajectory(0, ["surge", "no_such"])
 
 
 def test_trajectory_cache_is_bounded(results):
-    for k in range(fd.TRAJECTORY_CACHE + 3):
+    for k in range(TRAJECTORY_CACHE + 3):
         results.trajectory(k % N_TRIALS, ["surge"])
-    assert len(results._cache) <= fd.TRAJECTORY_CACHE
+    assert len(results._trajectories) <= TRAJECTORY_CACHE
 
 
 def test_bands_match_the_product(results, results_dir):
     bands = results.bands()
     product = store.open_product(results_dir, "bands")
-    for name in fd.DEFAULT_CHANNELS:
+    for name in DEFAULT_CHANNELS:
         series = bands[name]
         np.testing.assert_allclose(series["p12_5"], product[name].sel(percentile=12.5).values, rtol=1e-6)
         np.testing.assert_allclose(series["p62_5"], product[name].sel(percentile=62.5).values, rtol=1e-6)
@@ -291,7 +306,7 @@ def test_bands_from_another_ensemble_are_reported_stale(copy_results):
 
     ens = store.open_ensemble(copy_results)
     store.write_dataset(compute_bands(ens.isel(trial=slice(0, 2))), copy_results / "bands.zarr")
-    res = fd.Results(fd.read_catalog(copy_results))
+    res = Results(read_catalog(copy_results))
     assert res.bands() is not None  # still drawn...
     assert "stale" in res.bands_problem().detail  # ...with a note
 
@@ -302,7 +317,7 @@ def test_distributions_and_heave_pitch(results):
     dist = results.distributions()
     assert dist is not None and "surge_hist_density" in dist
     hp = results.heave_pitch()
-    ref = binned_scatter(results.ensemble, "heave", "pitch", bins=fd.HEAVE_PITCH_BINS, stride=fd.STATE_SAMPLE_STRIDE)
+    ref = binned_scatter(results.ensemble, "heave", "pitch", bins=HEAVE_PITCH_BINS, stride=STATE_SAMPLE_STRIDE)
     np.testing.assert_allclose(hp["y_mean"].values, ref["y_mean"].values, equal_nan=True)
     assert results.heave_pitch() is hp  # computed once
 
@@ -318,35 +333,35 @@ def test_events_table_is_normalized(results):
 
 def test_normalize_events_fills_windows_and_drops_unknown_trials(results):
     raw = pd.DataFrame({"trial": [1, 99, 2], "kind": ["a", "b", "c"], "time_s": [5.0, 10.0, 140.0]})
-    table = fd.normalize_events(raw, results)
+    table = normalize_events(raw, results)
     assert table["trial"].tolist() == [1, 2]
     assert table["category"].tolist() == ["a", "c"]
     assert table["event_start_s"].tolist() == [5.0, 140.0] == table["event_end_s"].tolist()
-    assert table["window_start_s"].tolist() == [0.0, 140.0 - fd.EVENT_WINDOW_S / 2]
+    assert table["window_start_s"].tolist() == [0.0, 140.0 - EVENT_WINDOW_S / 2]
     assert table["window_stop_s"].iloc[1] == results.time[-1]
-    swapped = fd.normalize_events(pd.DataFrame({"trial": [0], "start_s": [90.0], "end_s": [60.0]}), results)
+    swapped = normalize_events(pd.DataFrame({"trial": [0], "start_s": [90.0], "end_s": [60.0]}), results)
     assert (swapped["event_start_s"][0], swapped["event_end_s"][0]) == (60.0, 90.0)
-    with pytest.raises(fd.DashboardError, match="trial"):
-        fd.normalize_events(pd.DataFrame({"x": [1]}), results)
+    with pytest.raises(DashboardError, match="trial"):
+        normalize_events(pd.DataFrame({"x": [1]}), results)
 
 
 def test_open_results_is_shared_until_the_catalog_changes(copy_results):
-    first = fd.open_results(copy_results)
-    assert fd.open_results(copy_results) is first
+    first = open_results(copy_results)
+    assert open_results(copy_results) is first
     build_catalog(copy_results)
-    assert fd.open_results(copy_results) is not first
+    assert open_results(copy_results) is not first
 
 
 def test_default_results_dir(tmp_path):
-    assert fd.default_results_dir([], cwd=tmp_path) == tmp_path / "results"
-    assert fd.default_results_dir(["/data/run1"]) == Path("/data/run1")
+    assert default_results_dir([], cwd=tmp_path) == tmp_path / "results"
+    assert default_results_dir(["/data/run1"]) == Path("/data/run1")
 
 
 def test_trial_from_query():
-    assert fd.trial_from_query({"trial": [b"42"]}) == 42
-    assert fd.trial_from_query({"trial": ["7"]}) == 7
+    assert trial_from_query({"trial": [b"42"]}) == 42
+    assert trial_from_query({"trial": ["7"]}) == 7
     for bad in ({}, {"trial": [b"x"]}, {"trial": [b"1e9"]}, {"trial": [b"../../x"]}, {"trial": [b"9" * 40]}):
-        assert fd.trial_from_query(bad) is None
+        assert trial_from_query(bad) is None
 
 
 # ----------------------------------------------------------------------------------------------
@@ -355,8 +370,8 @@ def test_trial_from_query():
 
 
 def test_state_trial(results):
-    state = fd.DashboardState(results)
-    assert state.trial == 0 and state.channels == list(fd.DEFAULT_CHANNELS)
+    state = DashboardState(results)
+    assert state.trial == 0 and state.channels == list(DEFAULT_CHANNELS)
     assert state.set_trial(3) and state.trial == 3
     assert not state.set_trial(999) and state.trial == 3 and "not in the ensemble" in state.message
     assert state.set_trial("5") and state.trial == 5 and state.message == ""
@@ -367,7 +382,7 @@ def test_state_trial(results):
 
 
 def test_state_channels_and_window(results):
-    state = fd.DashboardState(results)
+    state = DashboardState(results)
     state.set_channels(["pitch", "wind_speed", "nonsense"])
     assert state.channels == ["wind_speed", "pitch"]
     state.set_channels([])
@@ -385,7 +400,7 @@ def test_state_channels_and_window(results):
 
 
 def test_state_select_event(results):
-    state = fd.DashboardState(results)
+    state = DashboardState(results)
     state.select_event(1)
     trial = EVENT_ROWS[1][0]
     assert state.event == 1 and state.trial == trial and state.window == display_window(1)
@@ -399,10 +414,10 @@ def test_state_select_event(results):
 
 
 def test_switching_trial_redraws_with_that_trials_data(results, results_dir):
-    app = fd.Dashboard(results)
+    app = Dashboard(results)
     ens = store.open_ensemble(results_dir)
     view = app.trajectories
-    assert set(view.sources) == set(fd.DEFAULT_CHANNELS)
+    assert set(view.sources) == set(DEFAULT_CHANNELS)
     app.trial_input.value = 4  # as the browser does
     assert app.state.trial == 4
     for name, source in view.sources.items():
@@ -414,7 +429,7 @@ def test_switching_trial_redraws_with_that_trials_data(results, results_dir):
 
 
 def test_channels_and_window_widgets(results):
-    app = fd.Dashboard(results)
+    app = Dashboard(results)
     app.channel_select.value = ["surge", "tendon_tension"]
     assert app.state.channels == ["surge", "tendon_tension"]
     figures = [row[0] for row in app.trajectories.pane.object.children]
@@ -427,7 +442,7 @@ def test_channels_and_window_widgets(results):
 
 
 def test_selecting_an_event_row_navigates_to_it(results):
-    app = fd.Dashboard(results)
+    app = Dashboard(results)
     view = app.events
     assert view.widget is None  # filled on the first visit of its tab
     app.tabs.active = 1
@@ -441,7 +456,7 @@ def test_selecting_an_event_row_navigates_to_it(results):
     assert list(view.detail.objects) == detail  # panes are updated, never replaced
     # the event figure: the paper's nine channels over the window, the region shaded
     figure = view.window_pane.object
-    assert [row[0].name for row in figure.children] == [f"event-figure-{c}" for c in fd.PAPER_CHANNELS]
+    assert [row[0].name for row in figure.children] == [f"event-figure-{c}" for c in PAPER_CHANNELS]
     panel = figure.children[0][0]
     boxes = [r for r in panel.center if type(r).__name__ == "BoxAnnotation"]
     assert [(b.left, b.right) for b in boxes] == [(start, end)]
@@ -486,7 +501,7 @@ def test_selecting_an_event_row_navigates_to_it(results):
 
 def test_event_products_missing_from_the_catalog(copy_results):
     build_catalog(copy_results, with_events=False)
-    res = fd.Results(fd.read_catalog(copy_results))
+    res = Results(read_catalog(copy_results))
     record = {"trial": 4, "category": "wave_surge", "rank": 1}
     spectra, why = res.event_spectra(record)
     assert spectra is None and "spectra.zarr" in why and "snakemake -c2" in why
@@ -495,16 +510,16 @@ def test_event_products_missing_from_the_catalog(copy_results):
 
 
 def test_verdict_markdown():
-    assert fd.verdict_markdown({"label": "wind-driven", "reason": "same wind keeps it", "same_wind_keep_fraction": 1.0}) == (
+    assert verdict_markdown({"label": "wind-driven", "reason": "same wind keeps it", "same_wind_keep_fraction": 1.0}) == (
         "**Verdict: wind-driven**: same wind keeps it (same wind keep fraction 1.00)"
     )
-    assert fd.verdict_markdown({"verdict": float("nan")}) == "**Verdict:** not available."
+    assert verdict_markdown({"verdict": float("nan")}) == "**Verdict:** not available."
     ds = xr.Dataset(coords={"label": ("run", ["mixed"]), "reason": ("run", ["weak evidence"])})
-    assert fd.verdict_markdown({}, ds) == "**Verdict: mixed**: weak evidence"
+    assert verdict_markdown({}, ds) == "**Verdict: mixed**: weak evidence"
 
 
 def test_distributions_tab_builds_on_first_visit(results):
-    app = fd.Dashboard(results)
+    app = Dashboard(results)
     view = app.distributions
     assert not view.built
     app.tabs.active = 2
@@ -517,39 +532,40 @@ def test_distributions_tab_builds_on_first_visit(results):
 def test_distributions_missing(copy_results):
     shutil.rmtree(copy_results / "distributions.zarr")
     build_catalog(copy_results)
-    app = fd.Dashboard(fd.Results(fd.read_catalog(copy_results)))
+    app = Dashboard(Results(read_catalog(copy_results)))
     app.tabs.active = 2
     assert app.distributions.pdf_note.visible and "not computed yet" in app.distributions.pdf_note.object
     assert app.distributions.hp_pane.visible  # computed from the ensemble all the same
 
 
 def test_colours_and_order_match_fowt_plotting():
+    from fowt.dashboard import figures as dashboard_figures
     from fowt.figures import style as plotting
 
-    assert fd.CHANNEL_ORDER == plotting.VARIABLE_ORDER
-    assert fd.COLORS is plotting.COLORS
+    assert CHANNEL_ORDER == plotting.VARIABLE_ORDER
+    assert dashboard_figures.COLORS is plotting.COLORS
 
 
 def test_build_app_never_raises(tmp_path, copy_results):
-    page = fd.build_app(tmp_path / "missing")
+    page = build_app(tmp_path / "missing")
     assert page.name == "error-page"
     assert "snakemake -c2" in page.objects[1].object
     shutil.rmtree(copy_results / "ensemble.zarr")
     build_catalog(copy_results)
-    page = fd.build_app(copy_results)
+    page = build_app(copy_results)
     assert page.name == "error-page"
     assert "ensemble.zarr" in page.objects[1].object and "not computed yet" in page.objects[1].object
 
 
 def test_catalog_listing_a_deleted_store(copy_results):
     shutil.rmtree(copy_results / "ensemble.zarr")  # listed, but gone
-    page = fd.build_app(copy_results)
+    page = build_app(copy_results)
     assert page.name == "error-page" and "unreadable" in page.objects[1].object
 
 
 def test_incomplete_folder_without_events_shows_how_to_make_them(copy_results):
     build_catalog(copy_results, with_events=False)
-    app = fd.Dashboard(fd.Results(fd.read_catalog(copy_results)))
+    app = Dashboard(Results(read_catalog(copy_results)))
     app.tabs.active = 1
     assert app.events.widget is None
     text = app.events.panel.objects[0].object
@@ -567,8 +583,8 @@ def test_only_catalog_products_are_opened(results_dir, monkeypatch):
 
     monkeypatch.setattr(store, "open_store", spy)
     monkeypatch.setattr(xr, "open_dataset", lambda *a, **k: pytest.fail("open_dataset called"))
-    page_results = fd.Results(fd.read_catalog(results_dir))
-    app = fd.Dashboard(page_results)
+    page_results = Results(read_catalog(results_dir))
+    app = Dashboard(page_results)
     for trial in (1, "../../etc/passwd", 10**9, 3):
         app.state.set_trial(trial)
     app.tabs.active = 1
@@ -577,3 +593,18 @@ def test_only_catalog_products_are_opened(results_dir, monkeypatch):
     app.tabs.active = 2
     allowed = {p.path for p in page_results.catalog.products.values()}
     assert opened and set(opened) <= allowed
+
+
+def test_study_summary_names_the_rotor_table_and_what_the_table_overruled():
+    from types import SimpleNamespace
+
+    from fowt.dashboard.views import study_summary
+
+    study = {"preset": "paper", "rotor_table": "rosco (bundled Cp_Ct_Cq.NREL5MW.txt)", "simulation_hash": "abc",
+             "physics": {"nearest_lookup": False}, "physics_requested": {"nearest_lookup": True}}
+    results = SimpleNamespace(catalog=SimpleNamespace(study=study), n_trials=4, time=np.array([0.0, 50.0]), root="r")
+    text = study_summary(results)
+    assert "rotor table `rosco (bundled Cp_Ct_Cq.NREL5MW.txt)`" in text
+    assert "`nearest_lookup` integrated as `False` (requested `True`)" in text
+    del study["physics_requested"]
+    assert "requested" not in study_summary(results)

@@ -369,3 +369,26 @@ def test_table_constructor_rejects_wrong_shape():
     with pytest.raises(FowtInputError, match=r"test grid.*C_t has shape \(2, 2\)"):
         RotorTable(tsr=np.array([1.0, 2.0]), pitch_deg=np.array([0.0, 1.0, 2.0]),
                    cp=np.zeros((2, 3)), ct=np.zeros((2, 2)), source="test grid")
+
+
+# --- the grid alone, and the lookup actually used ---------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["aerodyn", "rosco"])
+def test_the_grid_read_alone_is_the_tables_grid(name):
+    from fowt.model.rotor import grid_is_fine, read_rotor_grid
+
+    table = bundled_rotor_table(name)
+    tsr, pitch_deg = read_rotor_grid(rotor_sources.BUNDLED_TABLES[name].path())
+    np.testing.assert_array_equal(tsr, table.tsr)
+    np.testing.assert_array_equal(pitch_deg, table.pitch_deg)
+    assert grid_is_fine(tsr, pitch_deg) == table.is_fine == (name == "aerodyn")
+
+
+def test_effective_physics_drops_nearest_lookup_only_on_a_coarse_table():
+    from fowt.model.physics import CORRECTED, PAPER, effective_physics
+
+    assert effective_physics(PAPER, table_is_fine=True) is PAPER
+    coarse = effective_physics(PAPER, table_is_fine=False)
+    assert coarse == PAPER.replace(nearest_lookup=False)
+    assert effective_physics(CORRECTED, table_is_fine=False) is CORRECTED

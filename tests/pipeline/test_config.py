@@ -1,8 +1,9 @@
-"""fowt.pipeline.config: validation (schema + Python), typed settings and the hashes the pipeline's paths use."""
+"""fowt.pipeline.config: the study model (validation, typed settings), its generated JSON schema, and the hashes the pipeline's paths use."""
 
 from __future__ import annotations
 
 import dataclasses
+import inspect
 import subprocess
 import sys
 from pathlib import Path
@@ -15,6 +16,7 @@ from fowt.errors import FowtInputError
 from fowt.model.physics import Physics
 from fowt.model.rotor_sources import BUNDLED_TABLES, RotorSource
 from fowt.pipeline import config as cfg
+from fowt.pipeline import schema as config_schema
 
 REPO = Path(__file__).resolve().parents[2]
 SCHEMA = yaml.safe_load((REPO / "src" / "fowt" / "data" / "config.schema.yaml").read_text())
@@ -80,6 +82,80 @@ def test_schema_lists_every_physics_setting():
 def test_schema_and_python_agree_on_top_level_keys():
     assert set(SCHEMA["properties"]) == set(cfg.TOP_LEVEL_KEYS)
     assert set(SCHEMA["properties"]["analysis"]["properties"]) == set(cfg.ANALYSIS_KEYS)
+
+
+# ----------------------------------------------------------------------------------------------
+# The schema is generated from the model; defaults have one source
+# ----------------------------------------------------------------------------------------------
+
+
+def test_the_shipped_schema_is_the_generated_one():
+    """Editing config.schema.yaml by hand, or the model without regenerating it, fails here."""
+    shipped = (REPO / "src" / "fowt" / "data" / "config.schema.yaml").read_text(encoding="utf-8")
+    assert shipped == config_schema.schema_yaml(), "run: python -m fowt.pipeline.schema --write"
+    assert cfg.default_schema_path().read_text(encoding="utf-8") == shipped
+    assert config_schema.main(["--check"]) == 0
+
+
+def test_the_generated_schema_is_valid_and_accepts_the_shipped_configs():
+    import jsonschema
+
+    validator = jsonschema.validators.validator_for(SCHEMA)
+    validator.check_schema(SCHEMA)
+    for config in (DEFAULT, variant("quick.yaml"), variant("ci.yaml")):
+        validator(SCHEMA).validate(config)
+    assert not validator(SCHEMA).is_valid(with_(DEFAULT, n_trials=0))
+
+
+def test_schema_command_prints_the_schema(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "fowt.pipeline.schema"], capture_output=True, text=True, cwd=tmp_path, check=True)
+    assert out.stdout == config_schema.schema_yaml()
+    stale = tmp_path / "stale.yaml"
+    stale.write_text(out.stdout.replace("maximum: 1000000", "maximum: 20000", 1))
+    assert config_schema.main(["--check", "--path", str(stale)]) == 1
+
+
+def test_defaults_come_from_the_library():
+    """The config restates no default the library has: dataclass defaults, signature defaults, kernel limits."""
+    from fowt.analysis.extremes import summarize_extremes
+    from fowt.analysis.heave_pitch import MODES, conditional_pdfs
+    from fowt.analysis.spectra import event_spectra
+    from fowt.model.kernel.lanes import MAX_COMPONENTS
+    from fowt.simulate import simulate_trials
+
+    def default(function, name):
+        return inspect.signature(function).parameters[name].default
+
+    props = SCHEMA["properties"]
+    analysis = props["analysis"]["properties"]
+    extremes = analysis["extremes"]["properties"]
+    assert extremes["return_periods"]["default"] == list(default(summarize_extremes, "return_periods"))
+    assert extremes["confidence"]["default"] == default(summarize_extremes, "confidence")
+    assert extremes["seed"]["default"] == default(summarize_extremes, "seed")
+    heave_pitch = analysis["heave_pitch"]["properties"]
+    assert heave_pitch["pdf_mode"]["default"] == default(conditional_pdfs, "mode")
+    assert heave_pitch["pdf_mode"]["enum"] == list(MODES)
+    assert heave_pitch["tail"]["default"] == default(conditional_pdfs, "tail")
+    assert analysis["spectra"]["properties"]["max_frequency_hz"]["default"] == default(event_spectra, "max_frequency_hz")
+    assert props["wave_phases"]["default"] == default(simulate_trials, "wave_phases")
+    assert cfg.MAX_COMPONENTS == MAX_COMPONENTS
+    assert props["physics_overrides"]["properties"]["wave_components"]["maximum"] == MAX_COMPONENTS
+    from fowt.inputs.environment import Environment
+
+    environment = props["environment"]["properties"]
+    assert {k: environment[k]["default"] for k in environment} == dataclasses.asdict(Environment())
+    # overrides have no default of their own (the preset's apply)
+    assert not any("default" in p for p in props["physics_overrides"]["properties"].values())
+    study = cfg.validate_config(variant("ci.yaml"), base_dir=REPO)
+    assert study.extremes.return_periods == tuple(float(p) for p in default(summarize_extremes, "return_periods"))
+    assert study.environment == Environment() and study.physics_overrides == {}
+
+
+def test_the_pdf_bins_default_is_bins():
+    config = variant("ci.yaml")
+    del config["analysis"]["heave_pitch"]["pdf_bins"]
+    config["analysis"]["heave_pitch"]["bins"] = 7
+    assert cfg.validate_config(config, base_dir=REPO).heave_pitch.pdf_bins == 7
 
 
 # ----------------------------------------------------------------------------------------------
@@ -185,6 +261,9 @@ BAD = [
     ({"physics_overrides.double_drag": "yes"}, "physics_overrides.double_drag: 'yes'"),
     ({"physics_overrides.not_a_switch": True}, "unknown key 'not_a_switch'"),
     ({"physics_overrides.wave_components": 1}, "wave_components"),
+    ({"physics_overrides.wave_components": 5000}, "physics_overrides.wave_components: 5000 is not allowed; use an integer from 2 to 1024"),
+    ({"physics_overrides.initial_state": [1, 2]}, "physics_overrides.initial_state: [1, 2] is not allowed; use a list of 7 values"),
+    ({"physics_overrides.wave_band_low_fpm": 6.0}, "physics_overrides: wave_band_low_fpm/wave_band_high_fpm: 6.0/5.0 must satisfy"),
     ({"environment.mean_wind_mps": 0}, "environment.mean_wind_mps: 0"),
     ({"environment.turbulence_class": "D"}, "environment.turbulence_class: 'D'"),
     ({"environment.wind_model": "kaimal"}, "environment.wind_model: 'kaimal'"),
@@ -194,6 +273,8 @@ BAD = [
     ({"run.dt_s": 0.03}, "a whole number of steps of run.dt_s"),
     ({"run.dt_s": -0.05}, "run.dt_s: -0.05"),
     ({"run.output_dt_s": 0.01}, "run.output_dt_s"),
+    ({"run.output_dt_s": 0.75}, "run.output_dt_s: 0.75 is not allowed; the kept time run.duration_s - run.spin_up_s (50 s) must be"),
+    ({"environment": None}, "environment: null is not allowed; use a mapping with keys"),
     ({"threads": 0}, "threads: 0"),
     ({"analysis.bands.percentiles": [10, 150]}, "analysis.bands.percentiles[1]: 150"),
     ({"analysis.bands.percentiles": []}, "analysis.bands.percentiles"),
@@ -204,6 +285,8 @@ BAD = [
     ({"analysis.steady.window_s": 100.0}, "analysis.steady.window_s: 100.0"),
     ({"analysis.kd_sweep.kd_max": 0.05}, "analysis.kd_sweep.kd_max: 0.05"),
     ({"analysis.kd_sweep.kd_count": 0}, "analysis.kd_sweep.kd_count: 0"),
+    ({"analysis.kd_sweep.duration_s": 20.01}, "analysis.kd_sweep.duration_s: 20.01 is not allowed; it must be a whole number of steps of run.dt_s"),
+    ({"analysis.steady.duration_s": 60.25}, "analysis.steady.duration_s: 60.25 is not allowed; it must be a whole number of steps of run.output_dt_s"),
     ({"analysis.other": {}}, "unknown key 'other'"),
     ({"rotor_table": "no/such/table.nc"}, "rotor_table: 'no/such/table.nc'"),
     ({"rotor_table": "table.csv"}, "rotor_table: 'table.csv'"),
@@ -212,11 +295,10 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize("use_schema", [True, False], ids=["schema", "python"])
 @pytest.mark.parametrize("change, expected", BAD, ids=[next(iter(c)) + "=" + repr(next(iter(c.values()))) for c, _ in BAD])
-def test_bad_values_give_one_line_naming_the_field(change, expected, use_schema):
+def test_bad_values_give_one_line_naming_the_field(change, expected):
     with pytest.raises(FowtInputError) as info:
-        cfg.validate_config(with_(variant("ci.yaml"), **change), SCHEMA if use_schema else None, base_dir=REPO)
+        cfg.validate_config(with_(variant("ci.yaml"), **change), base_dir=REPO)
     message = str(info.value)
     assert "\n" not in message
     assert message.startswith("config: ")
@@ -224,12 +306,22 @@ def test_bad_values_give_one_line_naming_the_field(change, expected, use_schema)
     assert "allowed" in message or "must" in message
 
 
+def test_the_schema_argument_is_accepted_and_changes_nothing():
+    change = {"analysis.bands.percentiles": [10, 150]}
+    messages = set()
+    for schema in (SCHEMA, None, {}):
+        with pytest.raises(FowtInputError) as info:
+            cfg.validate_config(with_(variant("ci.yaml"), **change), schema, base_dir=REPO)
+        messages.add(str(info.value))
+    assert messages == {"config: analysis.bands.percentiles[1]: 150 is not allowed; use a number from 0 to 100"}
+    assert cfg.validate_config(DEFAULT, SCHEMA, base_dir=REPO).study_hash == cfg.validate_config(DEFAULT, base_dir=REPO).study_hash
+
+
 def test_missing_keys_are_named():
     broken = variant("ci.yaml")
     del broken["run"]["dt_s"]
-    for schema in (SCHEMA, None):
-        with pytest.raises(FowtInputError, match=r"missing key 'dt_s' in run"):
-            cfg.validate_config(broken, schema)
+    with pytest.raises(FowtInputError, match=r"^config: missing key 'dt_s' in run; give a number > 0$"):
+        cfg.validate_config(broken)
 
 
 def test_not_a_mapping():
@@ -242,7 +334,8 @@ def test_describe_covers_the_schema_shapes():
     assert cfg.describe({"type": "number", "exclusiveMinimum": 0}) == "a number > 0"
     assert cfg.describe({"enum": ["a", "b"]}) == "one of 'a', 'b'"
     assert cfg.describe({"type": ["number", "null"], "exclusiveMinimum": 0}) == "a number > 0 or null"
-    assert "list" in cfg.describe({"type": "array", "items": {"type": "number"}, "minItems": 1})
+    assert cfg.describe({"type": "array", "items": {"type": "number"}, "minItems": 1}) == "a non-empty list of values, each a number"
+    assert cfg.describe({"anyOf": [{"type": "number", "exclusiveMinimum": 0}, {"type": "null"}]}) == "a number > 0 or null"
 
 
 # ----------------------------------------------------------------------------------------------
@@ -262,3 +355,25 @@ def test_check_config_command():
     assert bad.returncode == 2
     assert bad.stderr.strip().count("\n") == 0
     assert bad.stderr.startswith("fowt: error: config: run.spin_up_s: 3000")
+
+
+def test_the_physics_integrated_is_resolved_against_the_rotor_table_before_hashing():
+    """On the coarse ROSCO table the paper's nearest lookup is not integrated: the hash, the spec and
+    the provenance say what is, the requested value stands beside it, and toggling it changes nothing."""
+    rosco = with_(DEFAULT, rotor_table="rosco")
+    asked = cfg.validate_config(rosco)
+    bilinear = cfg.validate_config(with_(rosco, **{"physics_overrides.nearest_lookup": False}))
+    assert asked.physics_requested.nearest_lookup and not asked.physics.nearest_lookup
+    assert asked.simulation_hash == bilinear.simulation_hash
+    assert asked.simulation_spec()["physics"]["nearest_lookup"] is False
+    assert asked.physics_adjustments() == {"nearest_lookup": True} and bilinear.physics_adjustments() == {}
+    assert asked.study_spec()["physics_requested"] == {"nearest_lookup": True}
+    assert "physics_requested" not in bilinear.study_spec()
+    (warning,) = asked.warnings()
+    assert warning.startswith("physics: nearest_lookup: True is not what is integrated with rotor table rosco")
+    assert not bilinear.warnings()
+    # on the authors' fine table the switch is integrated as asked, and so it is hashed
+    fine = cfg.validate_config(DEFAULT)
+    assert fine.physics.nearest_lookup and fine.physics == fine.physics_requested and not fine.warnings()
+    nearest_off = cfg.validate_config(with_(DEFAULT, **{"physics_overrides.nearest_lookup": False}))
+    assert nearest_off.simulation_hash != fine.simulation_hash

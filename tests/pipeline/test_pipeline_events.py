@@ -337,7 +337,7 @@ def test_catalog_lists_the_new_products_and_their_files(base):
 
 def test_the_dashboard_finds_each_events_spectra_and_reruns(base):
     pytest.importorskip("panel")
-    import fowt.dashboard.views as fd
+    import fowt.dashboard.data as fd
 
     results = fd.Results(fd.read_catalog(base / "results"))
     table = results.events()

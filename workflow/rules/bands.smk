@@ -6,8 +6,8 @@ rule bands:
     input:
         ensemble=ENSEMBLE,
     output:
-        store=directory(f"{RESULTS}/bands.zarr"),
-        figure=report(f"{FIGURES}/bands.png", caption=f"{REPORT}/bands.rst", category="Ensemble"),
+        store=directory(result("bands")),
+        figure=report(result("bands_figure"), caption=f"{REPORT}/bands.rst", category="Ensemble"),
     params:
         percentiles=" ".join(f"{p:g}" for p in STUDY.bands.percentiles),
     log:

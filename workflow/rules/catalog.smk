@@ -4,15 +4,7 @@
 
 rule catalog:
     input:
-        SEEDS,
-        ENSEMBLE,
-        SIM_SPEC,
-        PRODUCTS,
-        TABLES,
-        f"{EVENT_DIR}/criteria.json",
-        f"{EVENT_DIR}/levels.json",
-        FIGURE_FILES,
-        FIGURE_DIRS,
+        CATALOGUED,
     output:
         directory(CATALOG),
     params:

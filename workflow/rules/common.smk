@@ -1,4 +1,5 @@
-# Paths and settings shared by the stages, all derived from the validated STUDY (fowt.config).
+# Paths and settings shared by the stages, all derived from the validated STUDY (fowt.pipeline.config)
+# and the products registry (fowt.pipeline.products: every product's path under results/ is there).
 #
 # A simulation block's path holds the simulation hash: the SHA-256 of exactly what changes a
 # trajectory (resolved physics, environment, time grid, seed root, wave-phase method, rotor-table
@@ -15,6 +16,7 @@ import sys
 
 import fowt.pipeline.stages
 from fowt.analysis.criteria import FAMILIES  # the re-run families
+from fowt.pipeline import products
 
 from snakemake_interface_executor_plugins.settings import DeploymentMethod
 
@@ -22,51 +24,26 @@ RESULTS = "results"
 LOGS = "logs"
 BENCH = "logs/benchmarks"
 ENV = "../../envs/fowt.yaml"
-
-SIM_HASH = STUDY.simulation_hash
-SIM_DIR = f"{RESULTS}/blocks/{SIM_HASH}"
-SIM_SPEC = f"{SIM_DIR}/simulation.json"
-ROTOR_COPY = f"{RESULTS}/inputs/rotor-{STUDY.rotor.sha256[:16]}{STUDY.rotor.suffix}"
-SEEDS = f"{RESULTS}/seeds.csv"
-ENSEMBLE = f"{RESULTS}/ensemble.zarr"
-BLOCKS = [f"{SIM_DIR}/trials-{start:07d}-{stop:07d}.zarr" for start, stop in STUDY.blocks()]
-FIGURES = f"{RESULTS}/figures"
 REPORT = "../report"  # captions of `snakemake --report`, relative to this folder
 
-# The rare-event analyses (docs/events.md). Flagged events are a checkpoint: the per-event jobs
-# (spectra, re-runs) are known only once the events table exists (events.smk).
-EXTREMES = f"{RESULTS}/extremes.zarr"
-GEV_TABLE = f"{RESULTS}/extremes/gev.csv"
-COOCCURRENCE = f"{RESULTS}/extremes/cooccurrence.csv"
-HEAVE_PITCH = f"{RESULTS}/heave_pitch.zarr"
-PITCH_HEAVE = f"{RESULTS}/pitch_heave.zarr"
-HEAVE_PITCH_PDFS = f"{RESULTS}/heave_pitch_pdfs.zarr"
-EVENTS_TABLE = f"{RESULTS}/events.csv"
-EVENT_DIR = f"{RESULTS}/events"  # events/criteria.json, levels.json and one folder per event
-SPECTRA = f"{RESULTS}/spectra.zarr"
-RERUNS = f"{RESULTS}/reruns.zarr"
-VERDICTS = f"{RESULTS}/verdicts.csv"
-RERUNS_SUMMARY = f"{RESULTS}/reruns_summary.csv"
+SIM_HASH = STUDY.simulation_hash
 
-#: Every analysis store (rule all and the catalog).
-PRODUCTS = [
-    f"{RESULTS}/bands.zarr",
-    f"{RESULTS}/distributions.zarr",
-    f"{RESULTS}/steady.zarr",
-    f"{RESULTS}/kd_sweep.zarr",
-    EXTREMES,
-    HEAVE_PITCH,
-    PITCH_HEAVE,
-    HEAVE_PITCH_PDFS,
-    SPECTRA,
-    RERUNS,
-]
-#: The tables (CSV / JSON) beside them.
-TABLES = [GEV_TABLE, COOCCURRENCE, EVENTS_TABLE, VERDICTS, RERUNS_SUMMARY]
-#: The paper's figures: one file each, and folders of one figure per variable or event.
-FIGURE_FILES = [f"{FIGURES}/{name}.png" for name in ("bands", "distributions", "steady", "kd_sweep", "heave_pitch")]
-FIGURE_DIRS = [f"{FIGURES}/{name}" for name in ("gev", "events", "spectra", "reruns")]
-CATALOG = f"{RESULTS}/catalog"
+
+def result(name, **fields):
+    """Product ``name``'s path (fowt.pipeline.products) under results/: the simulation hash and
+    ``fields`` filled in, the other fields left as wildcards (``{event}``, ``{start}``, ...)."""
+    return f"{RESULTS}/{products.pattern(name, simulation_hash=SIM_HASH, **fields)}"
+
+
+SIM_SPEC = result("simulation_spec")
+ROTOR_COPY = result("rotor_table", sha256=STUDY.rotor.sha256, suffix=STUDY.rotor.suffix)
+SEEDS = result("seeds")
+ENSEMBLE = result("ensemble")
+BLOCKS = [result("block", start=start, stop=stop) for start, stop in STUDY.blocks()]
+CATALOG = result("catalog")
+#: Every study-wide product (rule all), and those the catalog lists (all of them but itself).
+STUDY_PRODUCTS = [result(product.name) for product in products.of_scope(products.STUDY)]
+CATALOGUED = [path for path in STUDY_PRODUCTS if path != CATALOG]
 
 
 def json_param(value):
@@ -99,14 +76,19 @@ def event_param(wildcards):
     return fowt.pipeline.stages.event_params(event_rows(), wildcards.event)
 
 
+def event_products(name, categories):
+    """Product ``name`` of each flagged event of ``categories`` (e.g. every spectra.nc to gather)."""
+    return [result(name, event=event) for event in flagged_events(categories)]
+
+
 def spectra_inputs(wildcards):
     """The per-event spectra the `spectra` store gathers: one per event of analysis.spectra.categories."""
-    return [f"{EVENT_DIR}/{event}/spectra.nc" for event in flagged_events(STUDY.spectra.categories)]
+    return event_products("event_spectra", STUDY.spectra.categories)
 
 
 def reruns_inputs(wildcards):
     """The per-event verdicts the `reruns` store gathers: one per event of analysis.reruns.categories."""
-    return [f"{EVENT_DIR}/{event}/verdict.json" for event in flagged_events(STUDY.reruns.categories)]
+    return event_products("event_verdict", STUDY.reruns.categories)
 
 
 wildcard_constraints:

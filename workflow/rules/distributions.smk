@@ -6,8 +6,8 @@ rule distributions:
     input:
         ensemble=ENSEMBLE,
     output:
-        store=directory(f"{RESULTS}/distributions.zarr"),
-        figure=report(f"{FIGURES}/distributions.png", caption=f"{REPORT}/distributions.rst", category="Ensemble"),
+        store=directory(result("distributions")),
+        figure=report(result("distributions_figure"), caption=f"{REPORT}/distributions.rst", category="Ensemble"),
     params:
         bins=STUDY.distributions.bins,
         stride=STUDY.distributions.stride,

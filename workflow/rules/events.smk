@@ -8,17 +8,17 @@
 # seeds) as a param. So a changed criterion re-runs the detection and the stores over all events,
 # but an event it leaves as it was keeps its spectra and re-runs; a changed or new event gets new
 # ones. Old event folders are never deleted (going back to earlier criteria reuses them). The
-# input functions reading the table (event_rows, flagged_events, event_param, spectra_inputs,
-# reruns_inputs) are in common.smk.
+# input functions reading the table (event_rows, flagged_events, event_param, event_products,
+# spectra_inputs, reruns_inputs) are in common.smk.
 
 
 checkpoint events:
     input:
         ensemble=ENSEMBLE,
     output:
-        table=report(EVENTS_TABLE, caption=f"{REPORT}/events_table.rst", category="Events"),
-        criteria=f"{EVENT_DIR}/criteria.json",
-        levels=f"{EVENT_DIR}/levels.json",
+        table=report(result("events"), caption=f"{REPORT}/events_table.rst", category="Events"),
+        criteria=result("event_criteria"),
+        levels=result("event_levels"),
     params:
         spec=json_param(STUDY.events_spec()),
     log:
@@ -39,11 +39,11 @@ checkpoint events:
 rule event_figures:
     input:
         ensemble=ENSEMBLE,
-        bands=f"{RESULTS}/bands.zarr",
-        events=EVENTS_TABLE,
+        bands=result("bands"),
+        events=result("events"),
     output:
         report(
-            directory(f"{FIGURES}/events"),
+            directory(result("event_figures")),
             patterns=["{event}.png"],
             caption=f"{REPORT}/event.rst",
             category="Events",

@@ -7,11 +7,11 @@ rule extremes:
     input:
         ensemble=ENSEMBLE,
     output:
-        store=directory(EXTREMES),
-        gev=report(GEV_TABLE, caption=f"{REPORT}/gev_table.rst", category="Extremes"),
-        cooccurrence=COOCCURRENCE,
+        store=directory(result("extremes")),
+        gev=report(result("gev_table"), caption=f"{REPORT}/gev_table.rst", category="Extremes"),
+        cooccurrence=result("cooccurrence"),
         figures=report(
-            directory(f"{FIGURES}/gev"),
+            directory(result("gev_figures")),
             patterns=["{variable}_{kind}.png"],
             caption=f"{REPORT}/gev.rst",
             category="Extremes",

@@ -7,10 +7,10 @@ rule heave_pitch:
     input:
         ensemble=ENSEMBLE,
     output:
-        store=directory(HEAVE_PITCH),
-        swapped=directory(PITCH_HEAVE),
-        pdfs=directory(HEAVE_PITCH_PDFS),
-        figure=report(f"{FIGURES}/heave_pitch.png", caption=f"{REPORT}/heave_pitch.rst", category="Extremes"),
+        store=directory(result("heave_pitch")),
+        swapped=directory(result("pitch_heave")),
+        pdfs=directory(result("heave_pitch_pdfs")),
+        figure=report(result("heave_pitch_figure"), caption=f"{REPORT}/heave_pitch.rst", category="Extremes"),
     params:
         spec=json_param(STUDY.heave_pitch_spec()),
     log:

@@ -6,8 +6,8 @@ rule kd_sweep:
     input:
         rotor=ancient(ROTOR_COPY),
     output:
-        store=directory(f"{RESULTS}/kd_sweep.zarr"),
-        figure=report(f"{FIGURES}/kd_sweep.png", caption=f"{REPORT}/kd_sweep.rst", category="Validation"),
+        store=directory(result("kd_sweep")),
+        figure=report(result("kd_sweep_figure"), caption=f"{REPORT}/kd_sweep.rst", category="Validation"),
     params:
         spec=json_param({**STUDY.kd_sweep_spec(), "rotor_table_label": STUDY.rotor.label, "rotor_table_license": STUDY.rotor.license}),
     log:

@@ -10,11 +10,11 @@ rule event_reruns:
     input:
         ensemble=ENSEMBLE,
         rotor=ancient(ROTOR_COPY),
-        events=ancient(EVENTS_TABLE),
+        events=ancient(result("events")),
     output:
-        families=[f"{EVENT_DIR}/{{event}}/reruns/{family}.nc" for family in FAMILIES],
-        verdict=f"{EVENT_DIR}/{{event}}/verdict.json",
-        figure=f"{EVENT_DIR}/{{event}}/reruns.png",
+        families=[result("event_reruns", family=family) for family in FAMILIES],
+        verdict=result("event_verdict"),
+        figure=result("event_reruns_figure"),
     params:
         event=event_param,
         spec=json_param(STUDY.reruns_spec()),
@@ -34,19 +34,21 @@ rule event_reruns:
 
 rule reruns:
     input:
-        events=EVENTS_TABLE,
-        criteria=f"{EVENT_DIR}/criteria.json",
+        events=result("events"),
+        criteria=result("event_criteria"),
         verdicts=reruns_inputs,
         families=lambda wildcards: [
-            path.replace("verdict.json", f"reruns/{family}.nc") for path in reruns_inputs(wildcards) for family in FAMILIES
+            result("event_reruns", event=event, family=family)
+            for event in flagged_events(STUDY.reruns.categories)
+            for family in FAMILIES
         ],
-        figures=lambda wildcards: [path.replace("verdict.json", "reruns.png") for path in reruns_inputs(wildcards)],
+        figures=lambda wildcards: event_products("event_reruns_figure", STUDY.reruns.categories),
     output:
-        store=directory(RERUNS),
-        verdicts=report(VERDICTS, caption=f"{REPORT}/verdicts.rst", category="Re-runs"),
-        summary=report(RERUNS_SUMMARY, caption=f"{REPORT}/reruns_summary.rst", category="Re-runs"),
+        store=directory(result("reruns")),
+        verdicts=report(result("verdicts"), caption=f"{REPORT}/verdicts.rst", category="Re-runs"),
+        summary=report(result("reruns_summary"), caption=f"{REPORT}/reruns_summary.rst", category="Re-runs"),
         figures=report(
-            directory(f"{FIGURES}/reruns"),
+            directory(result("reruns_figures")),
             patterns=["{event}.png"],
             caption=f"{REPORT}/reruns.rst",
             category="Re-runs",

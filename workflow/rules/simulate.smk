@@ -34,6 +34,8 @@ rule simulation_spec:
                 "simulation_hash": SIM_HASH,
                 "rotor_table": STUDY.rotor.label,
                 "rotor_table_license": STUDY.rotor.license,
+                # settings the rotor table overrules, as requested (beside the integrated ones in "simulation")
+                **({"physics_requested": STUDY.physics_adjustments()} if STUDY.physics_adjustments() else {}),
             }
         ),
     log:
@@ -51,7 +53,7 @@ rule simulate_block:
         spec=ancient(SIM_SPEC),
         rotor=ancient(ROTOR_COPY),
     output:
-        directory(f"{SIM_DIR}/trials-{{start}}-{{stop}}.zarr"),
+        directory(result("block")),
     log:
         f"{LOGS}/simulate_block/{SIM_HASH}/trials-{{start}}-{{stop}}.log",
     benchmark:

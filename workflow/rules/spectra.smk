@@ -8,10 +8,10 @@
 rule event_spectra:
     input:
         ensemble=ENSEMBLE,
-        events=ancient(EVENTS_TABLE),
+        events=ancient(result("events")),
     output:
-        spectra=f"{EVENT_DIR}/{{event}}/spectra.nc",
-        figure=f"{EVENT_DIR}/{{event}}/spectra.png",
+        spectra=result("event_spectra"),
+        figure=result("event_spectra_figure"),
     params:
         event=event_param,
         spec=json_param(STUDY.spectra_spec()),
@@ -28,14 +28,14 @@ rule event_spectra:
 
 rule spectra:
     input:
-        events=EVENTS_TABLE,
-        criteria=f"{EVENT_DIR}/criteria.json",
+        events=result("events"),
+        criteria=result("event_criteria"),
         spectra=spectra_inputs,
-        figures=lambda wildcards: [path.replace(".nc", ".png") for path in spectra_inputs(wildcards)],
+        figures=lambda wildcards: event_products("event_spectra_figure", STUDY.spectra.categories),
     output:
-        store=directory(SPECTRA),
+        store=directory(result("spectra")),
         figures=report(
-            directory(f"{FIGURES}/spectra"),
+            directory(result("spectra_figures")),
             patterns=["{event}.png"],
             caption=f"{REPORT}/spectra.rst",
             category="Spectra",

@@ -7,8 +7,8 @@ rule steady:
     input:
         rotor=ancient(ROTOR_COPY),
     output:
-        store=directory(f"{RESULTS}/steady.zarr"),
-        figure=report(f"{FIGURES}/steady.png", caption=f"{REPORT}/steady.rst", category="Validation"),
+        store=directory(result("steady")),
+        figure=report(result("steady_figure"), caption=f"{REPORT}/steady.rst", category="Validation"),
     params:
         spec=json_param({**STUDY.steady_spec(), "rotor_table_label": STUDY.rotor.label, "rotor_table_license": STUDY.rotor.license}),
     log:

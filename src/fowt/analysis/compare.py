@@ -36,6 +36,12 @@ def ensemble_statistics(values: np.ndarray) -> np.ndarray:
     return np.array([median.mean(), (high - low).mean(), (values.max(axis=0) - values.min(axis=0)).mean()])
 
 
+def relative_differences(reference: np.ndarray, other: np.ndarray) -> np.ndarray:
+    """(b − a) of each statistic over its scale: the reference's band width for the median, |a| otherwise."""
+    scale = np.abs(np.array([reference[1], reference[1], reference[2]]))
+    return (other - reference) / scale
+
+
 def _paired_trials(a: xr.Dataset, b: xr.Dataset) -> None:
     if a.sizes.get("trial") != b.sizes.get("trial") or not np.array_equal(a.trial.values, b.trial.values):
         raise FowtInputError("compare: the two ensembles hold different trials; a paired comparison needs the same ones")
@@ -55,7 +61,7 @@ def compare_ensembles(
     stride: int = 1,
     seed: int = 0,
 ) -> pd.DataFrame:
-    """One row per (channel, statistic): both studies' values, (b − a)/|a| and its paired interval.
+    """One row per (channel, statistic): both studies' values, b − a, the relative difference and its interval.
 
     ``stride`` thins the time axis (every ``stride``-th sample) to bound the bootstrap's cost; the
     point values always use every sample.
@@ -77,10 +83,10 @@ def compare_ensembles(
         point_a, point_b = ensemble_statistics(values_a), ensemble_statistics(values_b)
         thin_a, thin_b = values_a[:, ::stride], values_b[:, ::stride]
         boot = np.array([
-            (ensemble_statistics(thin_b[pick]) - ensemble_statistics(thin_a[pick])) / np.abs(ensemble_statistics(thin_a[pick]))
-            for pick in draws
+            relative_differences(ensemble_statistics(thin_a[pick]), ensemble_statistics(thin_b[pick])) for pick in draws
         ]).reshape(n_boot, len(STATISTICS))
         low, high = (np.percentile(boot, [tail, 100.0 - tail], axis=0) if n_boot else (np.full(3, np.nan),) * 2)
+        relative = relative_differences(point_a, point_b)
         for k, statistic in enumerate(STATISTICS):
             rows.append({
                 "channel": channel,
@@ -88,7 +94,8 @@ def compare_ensembles(
                 "statistic": statistic,
                 names[0]: point_a[k],
                 names[1]: point_b[k],
-                "relative_difference": (point_b[k] - point_a[k]) / abs(point_a[k]),
+                "difference": point_b[k] - point_a[k],
+                "relative_difference": relative[k],
                 "ci_low": low[k],
                 "ci_high": high[k],
             })

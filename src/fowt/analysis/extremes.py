@@ -61,6 +61,7 @@ import pandas as pd
 import xarray as xr
 from scipy import stats
 
+from fowt.analysis import defaults
 from fowt.analysis.bands import (
     DEFAULT_BLOCK_BYTES,
     TIME_DIM,
@@ -73,7 +74,7 @@ from fowt.analysis.bands import (
 )
 from fowt.errors import FowtInputError
 
-DEFAULT_RETURN_PERIODS: tuple[int, ...] = (10, 100, 1000, 10000)
+DEFAULT_RETURN_PERIODS = defaults.RETURN_PERIODS
 KINDS: tuple[str, ...] = ("max", "min")
 LAYOUT = "v_max(trial), v_min(trial), v_time_of_max(trial), v_time_of_min(trial)"
 PARAMETERS: tuple[str, ...] = ("shape_c", "shape_xi", "loc", "scale")
@@ -260,8 +261,8 @@ def fit_gev(
     n_boot: int = 200,
     seed: int = 0,
     *,
-    return_periods: Sequence[float] = DEFAULT_RETURN_PERIODS,
-    confidence: float = 0.95,
+    return_periods: Sequence[float] = defaults.RETURN_PERIODS,
+    confidence: float = defaults.CONFIDENCE,
     kind: str = "max",
 ) -> dict[str, Any]:
     """MLE GEV fit of per-trial extremes, with bootstrap CIs and return levels.
@@ -385,9 +386,9 @@ def summarize_extremes(
     variables: Sequence[str] | None = None,
     *,
     n_boot: int = 200,
-    seed: int = 0,
-    return_periods: Sequence[float] = DEFAULT_RETURN_PERIODS,
-    confidence: float = 0.95,
+    seed: int = defaults.BOOTSTRAP_SEED,
+    return_periods: Sequence[float] = defaults.RETURN_PERIODS,
+    confidence: float = defaults.CONFIDENCE,
     kinds: Sequence[str] = KINDS,
     max_block_bytes: int = DEFAULT_BLOCK_BYTES,
 ) -> ExtremesSummary:

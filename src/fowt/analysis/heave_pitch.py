@@ -62,6 +62,7 @@ import numpy as np
 import xarray as xr
 from scipy import stats
 
+from fowt.analysis import defaults
 from fowt.analysis.bands import (
     DEFAULT_BLOCK_BYTES,
     TIME_DIM,
@@ -84,7 +85,7 @@ PDF_LAYOUT = (
 )
 PDF_KINDS: tuple[str, ...] = ("all", "at_max", "at_min")
 PAIRS: tuple[tuple[str, str], ...] = (("at_max", "at_min"), ("at_max", "all"), ("at_min", "all"))
-MODES: tuple[str, ...] = ("trial", "threshold")
+MODES = defaults.PDF_MODES
 
 
 def _percentiles(percentiles: Sequence[float]) -> np.ndarray:
@@ -224,8 +225,8 @@ def conditional_pdfs(
     a: str = "heave",
     b: str = "pitch",
     *,
-    mode: str = "trial",
-    tail: float = 0.01,
+    mode: str = defaults.PDF_MODE,
+    tail: float = defaults.PDF_TAIL,
     bins: int = 100,
     stride: int = 20,
     percentiles: Sequence[float] = DEFAULT_PERCENTILES,

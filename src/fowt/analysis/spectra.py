@@ -42,6 +42,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from fowt.analysis import defaults
 from fowt.analysis.events import moving_rms
 from fowt.errors import FowtInputError
 from fowt.model import sea
@@ -213,7 +214,7 @@ def event_spectra(
     calm_window: tuple[float, float] | None = None,
     trajectory: xr.Dataset | None = None,
     remove_mean: bool = True,
-    max_frequency_hz: float = 1.0,
+    max_frequency_hz: float = defaults.MAX_FREQUENCY_HZ,
     band_hz: tuple[float, float] = PAPER_BAND_HZ,
 ) -> xr.Dataset:
     """Normalised wind and wave spectra of an event's anomalous window and a calm window.

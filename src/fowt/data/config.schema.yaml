@@ -1,10 +1,11 @@
-$schema: "https://json-schema.org/draft/2020-12/schema"
-$id: "https://github.com/fowt/fowt/workflow/schemas/config.schema.yaml"
+# Generated from fowt.pipeline.study.StudyConfig by `python -m fowt.pipeline.schema --write`: do not edit.
+# Defaults, ranges and descriptions live next to the fields of the model.
+$schema: https://json-schema.org/draft/2020-12/schema
+$id: urn:fowt:study-config
 title: fowt study configuration
-description: >
-  The configuration of `snakemake` runs of the fowt pipeline (config/config.yaml and its variants).
-  fowt.config applies this schema and then the consistency checks that a schema cannot express
-  (e.g. the spin-up must be shorter than the run). Every key is listed here; unknown keys are errors.
+description: 'The configuration of `snakemake` runs of the fowt pipeline (config/config.yaml and its variants),
+  validated by fowt.pipeline.config.validate_config: the keys, types and ranges below and the rules relating them
+  (e.g. the spin-up must be shorter than the run). Unknown keys are errors.'
 type: object
 additionalProperties: false
 required: [n_trials, block_size, seed_root, preset, environment, run, analysis]
@@ -23,63 +24,132 @@ properties:
     description: Root of the SeedSequence; trial i's streams depend on (seed_root, i) alone.
     type: integer
     minimum: 0
+    maximum: 340282366920938463463374607431768211455
   preset:
     description: Physics preset.
+    type: string
     enum: [paper, corrected]
   physics_overrides:
     description: Individual physics settings on top of the preset (see docs/physics.md).
-    type: [object, "null"]
+    type: [object, 'null']
     additionalProperties: false
     properties:
-      double_drag: {type: boolean}
-      parallel_drag_sign: {type: boolean}
-      buoyancy_lever_arm: {type: boolean}
-      waves_against_wind: {type: boolean}
-      wave_vertical_sign: {type: boolean}
-      truncated_wave_band: {type: boolean}
-      incremental_pid: {type: boolean}
-      nearest_lookup: {type: boolean}
-      tension_diagnostic: {type: boolean}
-      pitch_acceleration_per_sample: {type: boolean}
-      wave_gravity_9_81: {type: boolean}
-      still_water_kinematics_depth: {type: boolean}
-      signed_rotor_powers: {type: boolean}
-      no_axial_wave_inertia: {type: boolean}
-      generator_torque_nm: {type: number}
-      derivative_gain: {type: number}
-      initial_blade_pitch_rad: {type: number}
-      fixed_blade_pitch_rad: {type: [number, "null"]}
-      wave_components: {type: integer, minimum: 2, maximum: 20000}
-      wave_spectrum: {enum: [pierson-moskowitz, jonswap]}
-      jonswap_gamma: {type: number, exclusiveMinimum: 0}
-      wave_band_low_fpm: {type: number, exclusiveMinimum: 0}
-      wave_band_high_fpm: {type: number, exclusiveMinimum: 0}
+      double_drag:
+        description: 'Q1: hydrodynamic drag (with bottom drag) summed twice'
+        type: boolean
+      parallel_drag_sign:
+        description: 'Q2: parallel and bottom drag projected onto surge with +sin(alpha)'
+        type: boolean
+      buoyancy_lever_arm:
+        description: 'Q3: buoyancy lever arm eta - h_sub/2 instead of h_sub/2 - d_Sbott'
+        type: boolean
+      waves_against_wind:
+        description: 'Q4a: waves travel toward +zeta, against the wind'
+        type: boolean
+      wave_vertical_sign:
+        description: 'Q4b: upward-positive wave kinematics combined with downward-positive heave'
+        type: boolean
+      truncated_wave_band:
+        description: 'Q5: wave band 0.1 Hz .. 3 f_pm, above the spectral peak'
+        type: boolean
+      incremental_pid:
+        description: 'Q6: PID output added to the pitch every step (dt-dependent law)'
+        type: boolean
+      nearest_lookup:
+        description: 'Q7: nearest-neighbour Cp/Ct lookup'
+        type: boolean
+      tension_diagnostic:
+        description: 'Q8: tension output is -sqrt(Qt_zeta^2 + Qt_eta^2)/8 with tendon weight'
+        type: boolean
+      pitch_acceleration_per_sample:
+        description: 'Q9: pitch acceleration is diff(pitch rate) per 0.5 s sample'
+        type: boolean
+      wave_gravity_9_81:
+        description: 'Q10: wave routine uses g = 9.81'
+        type: boolean
+      still_water_kinematics_depth:
+        description: 'Q11: strip depths from the submerged height, no lower bound'
+        type: boolean
+      signed_rotor_powers:
+        description: 'Q12: thrust uses signed v_in^2, no guard for v_in or omega_R near 0'
+        type: boolean
+      no_axial_wave_inertia:
+        description: 'Q13: wave inertia acts only across the floater axis'
+        type: boolean
+      generator_torque_nm:
+        type: number
+      derivative_gain:
+        type: number
+      initial_blade_pitch_rad:
+        type: number
+      fixed_blade_pitch_rad:
+        type: [number, 'null']
+      wave_components:
+        type: integer
+        minimum: 2
+        maximum: 1024
+      wave_spectrum:
+        type: string
+        enum: [pierson-moskowitz, jonswap]
+      jonswap_gamma:
+        type: number
+        exclusiveMinimum: 0
+      wave_band_low_fpm:
+        type: number
+        exclusiveMinimum: 0
+      wave_band_high_fpm:
+        type: number
+        exclusiveMinimum: 0
       initial_state:
-        description: "[surge, surge velocity, heave, heave velocity, pitch, pitch rate, rotor speed] in the Betti frame"
+        description: '[surge, surge velocity, heave, heave velocity, pitch, pitch rate, rotor speed] in the Betti
+          frame'
         type: array
-        items: {type: number}
         minItems: 7
         maxItems: 7
+        items:
+          type: number
   wave_phases:
     description: How wave phases are drawn; numpy-legacy reproduces the authors' published seeds (Q14).
+    type: string
     enum: [seedsequence, numpy-legacy]
     default: seedsequence
   rotor_table:
-    description: "A bundled rotor table by name: aerodyn (the authors' AeroDyn table, the default) or rosco (ROSCO's NREL-5MW table); or the path of a .txt (ROSCO) or .nc (AeroDyn layout) table, relative to the working directory."
+    description: 'A bundled rotor table by name: aerodyn (the authors'' AeroDyn table, the default) or rosco (ROSCO''s
+      NREL-5MW table); or the path of a .txt (ROSCO) or .nc (AeroDyn layout) table, relative to the working directory.
+      Its content (SHA-256) is part of the simulation hash.'
     type: string
     default: aerodyn
-    x-allowed: "'aerodyn' or 'rosco' (bundled) or the path of a .txt or .nc rotor table"
+    x-allowed: '''aerodyn'' or ''rosco'' (bundled) or the path of a .txt (ROSCO Cp_Ct_Cq text) or .nc (netCDF, AeroDyn
+      layout) file'
   environment:
+    description: Mean hub wind, IEC turbulence and the sea state's reference wind.
     type: object
     additionalProperties: false
     properties:
-      mean_wind_mps: {type: number, exclusiveMinimum: 0, description: Mean hub-height wind speed (m/s).}
-      wind_model: {enum: [IECVKM, IECKAI], description: IEC turbulence spectrum (von Karman or Kaimal).}
-      turbulence_class: {enum: [A, B, C], description: IEC normal-turbulence class.}
-      hub_height_m: {type: number, exclusiveMinimum: 0}
+      mean_wind_mps:
+        description: Mean hub-height wind speed (m/s).
+        type: number
+        default: 20.0
+        exclusiveMinimum: 0
+      wind_model:
+        description: IEC turbulence spectrum (von Karman or Kaimal).
+        type: string
+        enum: [IECVKM, IECKAI]
+        default: IECVKM
+      turbulence_class:
+        description: IEC normal-turbulence class.
+        type: string
+        enum: [A, B, C]
+        default: B
+      hub_height_m:
+        description: Hub height (m).
+        type: number
+        default: 90.0
+        exclusiveMinimum: 0
       wave_reference_wind_mps:
         description: U_19.5 of the wave spectrum; null = the mean hub wind (D6).
-        type: [number, "null"]
+        type: [number, 'null']
+        default: null
         exclusiveMinimum: 0
   run:
     description: The time grid of every trial.
@@ -87,16 +157,28 @@ properties:
     additionalProperties: false
     required: [duration_s, spin_up_s, dt_s, output_dt_s]
     properties:
-      duration_s: {type: number, exclusiveMinimum: 0, description: Simulated time per trial (s).}
-      spin_up_s: {type: number, minimum: 0, description: Discarded start (s); shorter than duration_s.}
-      dt_s: {type: number, exclusiveMinimum: 0, description: RK4 step (s).}
-      output_dt_s: {type: number, exclusiveMinimum: 0, description: Output sample interval (s), a multiple of dt_s.}
+      duration_s:
+        description: Simulated time per trial (s).
+        type: number
+        exclusiveMinimum: 0
+      spin_up_s:
+        description: Discarded start (s); shorter than duration_s.
+        type: number
+        minimum: 0
+      dt_s:
+        description: RK4 step (s).
+        type: number
+        exclusiveMinimum: 0
+      output_dt_s:
+        description: Output sample interval (s), a multiple of dt_s.
+        type: number
+        exclusiveMinimum: 0
   threads:
     description: Numba threads per simulation job (Snakemake runs cores/threads jobs at once).
     type: integer
+    default: 1
     minimum: 1
     maximum: 1024
-    default: 1
   analysis:
     description: Settings of the analyses; changing them never re-runs a simulation.
     type: object
@@ -111,36 +193,62 @@ properties:
           percentiles:
             description: Across-ensemble percentiles at each time (percent).
             type: array
-            items: {type: number, minimum: 0, maximum: 100}
             minItems: 1
             uniqueItems: true
+            items:
+              type: number
+              minimum: 0
+              maximum: 100
       distributions:
         type: object
         additionalProperties: false
         required: [bins, stride]
         properties:
-          bins: {type: integer, minimum: 1, maximum: 100000, description: Histogram bins.}
-          stride: {type: integer, minimum: 1, description: Pooled states use every stride-th output sample.}
+          bins:
+            description: Histogram bins.
+            type: integer
+            minimum: 1
+            maximum: 100000
+          stride:
+            description: Pooled states use every stride-th output sample.
+            type: integer
+            minimum: 1
       steady:
         description: Steady (constant wind, still water) validation runs, at the study's dt and output step.
         type: object
         additionalProperties: false
         required: [duration_s, window_s]
         properties:
-          duration_s: {type: number, exclusiveMinimum: 0, description: Length of each steady run (s), nothing discarded.}
-          window_s: {type: number, exclusiveMinimum: 0, description: Summaries (means, stds) over the last window_s seconds.}
+          duration_s:
+            description: Length of each steady run (s), nothing discarded.
+            type: number
+            exclusiveMinimum: 0
+          window_s:
+            description: Summaries (means, stds) over the last window_s seconds.
+            type: number
+            exclusiveMinimum: 0
       kd_sweep:
         description: Derivative-gain sweep, np.linspace(kd_min, kd_max, kd_count), one run of duration_s each.
         type: object
         additionalProperties: false
         required: [kd_min, kd_max, kd_count, duration_s]
         properties:
-          kd_min: {type: number, minimum: 0}
-          kd_max: {type: number, minimum: 0}
-          kd_count: {type: integer, minimum: 1, maximum: 10000}
-          duration_s: {type: number, exclusiveMinimum: 0}
+          kd_min:
+            type: number
+            minimum: 0
+          kd_max:
+            type: number
+            minimum: 0
+          kd_count:
+            type: integer
+            minimum: 1
+            maximum: 10000
+          duration_s:
+            type: number
+            exclusiveMinimum: 0
       extremes:
-        description: Per-trial maxima and minima of every variable, the co-occurrence table, and GEV fits with bootstrap intervals (fowt.extremes).
+        description: Per-trial maxima and minima of every variable, the co-occurrence table, and GEV fits with bootstrap
+          intervals (fowt.analysis.extremes).
         type: object
         additionalProperties: false
         required: [variables, n_boot]
@@ -148,65 +256,221 @@ properties:
           variables:
             description: Variables whose per-trial maxima and minima get a GEV fit and a figure.
             type: array
-            items: {enum: [wind_speed, wave_elevation, surge, surge_velocity, heave, heave_velocity, pitch, pitch_rate, pitch_acceleration, rotor_speed, blade_pitch, tendon_tension]}
             minItems: 1
             uniqueItems: true
-          n_boot: {type: integer, minimum: 0, maximum: 100000, description: Bootstrap refits per GEV fit (0 = no intervals).}
-          seed: {type: integer, minimum: 0, description: Seed of the bootstrap resampling.}
+            items:
+              type: string
+              enum: [wind_speed, wave_elevation, surge, surge_velocity, heave, heave_velocity, pitch, pitch_rate,
+                pitch_acceleration, rotor_speed, blade_pitch, tendon_tension]
+          n_boot:
+            description: Bootstrap refits per GEV fit (0 = no intervals).
+            type: integer
+            minimum: 0
+            maximum: 100000
+          seed:
+            description: Seed of the bootstrap resampling.
+            type: integer
+            default: 0
+            minimum: 0
+            maximum: 9223372036854775807
           return_periods:
             description: '"Once in N trials" return levels, N > 1.'
             type: array
-            items: {type: number, exclusiveMinimum: 1}
+            default: [10, 100, 1000, 10000]
             minItems: 1
             uniqueItems: true
-          confidence: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: Level of the bootstrap intervals.}
+            items:
+              type: number
+              exclusiveMinimum: 1
+          confidence:
+            description: Level of the bootstrap intervals.
+            type: number
+            default: 0.95
+            exclusiveMinimum: 0
+            exclusiveMaximum: 1
       heave_pitch:
-        description: Heave-pitch binned scatter both ways, Pearson r, and conditional PDFs (fowt.heave_pitch).
+        description: Heave-pitch binned scatter both ways, Pearson r, and conditional PDFs (fowt.analysis.heave_pitch).
         type: object
         additionalProperties: false
         required: [bins, stride]
         properties:
-          bins: {type: integer, minimum: 1, maximum: 100000, description: Equal intervals of the binned variable.}
-          stride: {type: integer, minimum: 1, description: Pooled samples are every stride-th output sample.}
-          pdf_bins: {type: integer, minimum: 1, maximum: 100000, description: Histogram bins of the conditional PDFs (default bins).}
-          pdf_mode: {enum: [trial, threshold], description: 'Extremes: each trial''s max/min (trial) or the pooled samples beyond the tail quantiles (threshold).'}
-          tail: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 0.5, description: Tail fraction of pdf_mode threshold.}
+          bins:
+            description: Equal intervals of the binned variable.
+            type: integer
+            minimum: 1
+            maximum: 100000
+          stride:
+            description: Pooled samples are every stride-th output sample.
+            type: integer
+            minimum: 1
+          pdf_bins:
+            description: 'Histogram bins of the conditional PDFs (default: bins).'
+            type: integer
+            minimum: 1
+            maximum: 100000
+          pdf_mode:
+            description: 'Extremes: each trial''s max/min (trial) or the pooled samples beyond the tail quantiles
+              (threshold).'
+            type: string
+            enum: [trial, threshold]
+            default: trial
+          tail:
+            description: Tail fraction of pdf_mode threshold.
+            type: number
+            default: 0.01
+            exclusiveMinimum: 0
+            exclusiveMaximum: 0.5
       events:
-        description: Flagged events (fowt.events; every criterion and its reason in docs/events.md). Detection is a checkpoint of the pipeline.
+        description: Flagged events (fowt.analysis.events; every criterion and its reason in docs/events.md). Detection
+          is a checkpoint of the pipeline.
         type: object
         additionalProperties: false
         required: [top_k]
         properties:
-          top_k: {type: integer, minimum: 1, maximum: 1000, description: At most this many events per category (the highest scores).}
+          top_k:
+            description: At most this many events per category (the highest scores).
+            type: integer
+            minimum: 1
+            maximum: 1000
           criteria:
-            description: fowt.analysis.criteria.EventCriteria; unset fields keep the library defaults.
+            description: 'fowt.analysis.criteria.EventCriteria (each default and its reason: docs/events.md); unset
+              fields keep the library defaults.'
             type: object
             additionalProperties: false
             properties:
-              envelope_window_s: {type: number, exclusiveMinimum: 0}
-              normal_quantile: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-              anomaly_quantile: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-              merge_gap_s: {type: number, minimum: 0}
-              platform_variables: {type: array, items: {enum: [wind_speed, wave_elevation, surge, surge_velocity, heave, heave_velocity, pitch, pitch_rate, pitch_acceleration, rotor_speed, blade_pitch, tendon_tension]}, minItems: 1, uniqueItems: true}
-              pitch_variables: {type: array, items: {enum: [wind_speed, wave_elevation, surge, surge_velocity, heave, heave_velocity, pitch, pitch_rate, pitch_acceleration, rotor_speed, blade_pitch, tendon_tension]}, minItems: 1, uniqueItems: true}
-              short_max_duration_s: {type: number, exclusiveMinimum: 0}
-              long_min_duration_s: {type: number, exclusiveMinimum: 0}
-              rotor_drop_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-              wind_drop_window_s: {type: number, exclusiveMinimum: 0}
-              wind_drop_sigma: {type: number, exclusiveMinimum: 0}
-              wind_drop_lookback_s: {type: number, minimum: 0}
-              wind_drop_response_s: {type: number, minimum: 0}
-              blade_pitch_tolerance_deg: {type: number, minimum: 0}
-              wind_drop_surge_quantile: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-              surge_quantile: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-              wave_quantile: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-              wave_context_s: {type: number, minimum: 0}
-              quiet_min_duration_s: {type: number, exclusiveMinimum: 0}
-              quiet_input_quantile: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-              quiet_wave_quantile: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-              stats_stride: {type: integer, minimum: 1}
+              envelope_window_s:
+                description: centred moving-RMS window of the envelopes (s)
+                type: number
+                default: 50.0
+                exclusiveMinimum: 0
+              normal_quantile:
+                description: pooled envelope quantile above which a channel is no longer normal ("elevated")
+                type: number
+                default: 0.9
+                exclusiveMinimum: 0
+                exclusiveMaximum: 1
+              anomaly_quantile:
+                description: pooled envelope quantile an anomaly's peak must reach somewhere in its elevated region
+                type: number
+                default: 0.99
+                exclusiveMinimum: 0
+                exclusiveMaximum: 1
+              merge_gap_s:
+                description: elevated runs closer than this are one region (s)
+                type: number
+                default: 30.0
+                minimum: 0
+              platform_variables:
+                description: channels of the platform envelope (short / long-correlated)
+                type: array
+                default: [pitch, pitch_rate, heave]
+                minItems: 1
+                uniqueItems: true
+                items:
+                  type: string
+                  enum: [wind_speed, wave_elevation, surge, surge_velocity, heave, heave_velocity, pitch, pitch_rate,
+                    pitch_acceleration, rotor_speed, blade_pitch, tendon_tension]
+              pitch_variables:
+                description: channels of the pitch envelope (quiet pitch)
+                type: array
+                default: [pitch, pitch_rate, pitch_acceleration]
+                minItems: 1
+                uniqueItems: true
+                items:
+                  type: string
+                  enum: [wind_speed, wave_elevation, surge, surge_velocity, heave, heave_velocity, pitch, pitch_rate,
+                    pitch_acceleration, rotor_speed, blade_pitch, tendon_tension]
+              short_max_duration_s:
+                description: longest elevated region that still counts as short-correlated (s)
+                type: number
+                default: 200.0
+                exclusiveMinimum: 0
+              long_min_duration_s:
+                description: shortest elevated region that counts as long-correlated (s)
+                type: number
+                default: 500.0
+                exclusiveMinimum: 0
+              rotor_drop_fraction:
+                description: 'rotor collapse: rotor speed at or below (1 − this) × its pooled median'
+                type: number
+                default: 0.1
+                exclusiveMinimum: 0
+                exclusiveMaximum: 1
+              wind_drop_window_s:
+                description: look-back of the wind drop d(t) = max(wind over the last this many s) − wind(t) (s)
+                type: number
+                default: 30.0
+                exclusiveMinimum: 0
+              wind_drop_sigma:
+                description: 'a sudden wind drop: d(t) at least this many pooled wind standard deviations'
+                type: number
+                default: 4.0
+                exclusiveMinimum: 0
+              wind_drop_lookback_s:
+                description: the drop (and the blade pitch at its limit) are looked for this long before the collapse
+                  (s)
+                type: number
+                default: 60.0
+                minimum: 0
+              wind_drop_response_s:
+                description: the surge response is looked for until this long after the collapse ends (s)
+                type: number
+                default: 120.0
+                minimum: 0
+              blade_pitch_tolerance_deg:
+                description: 'blade pitch "at its lower limit": within this of the ensemble''s lowest blade pitch
+                  (deg)'
+                type: number
+                default: 0.5
+                minimum: 0
+              wind_drop_surge_quantile:
+                description: pooled quantile of |surge − median| a wind-drop event's surge must reach
+                type: number
+                default: 0.99
+                exclusiveMinimum: 0
+                exclusiveMaximum: 1
+              surge_quantile:
+                description: pooled quantile of |surge − median| and |surge rate − median| of a wave surge event
+                type: number
+                default: 0.9999
+                exclusiveMinimum: 0
+                exclusiveMaximum: 1
+              wave_quantile:
+                description: pooled quantile of |wave elevation − median| a wave surge event's waves must reach
+                type: number
+                default: 0.99
+                exclusiveMinimum: 0
+                exclusiveMaximum: 1
+              wave_context_s:
+                description: padding around a surge excursion in which the waves are looked at (s)
+                type: number
+                default: 30.0
+                minimum: 0
+              quiet_min_duration_s:
+                description: shortest pitch-elevated region that counts as a quiet-pitch anomaly (s)
+                type: number
+                default: 300.0
+                exclusiveMinimum: 0
+              quiet_input_quantile:
+                description: pooled envelope quantile the wind and wave envelopes stay below in a quiet-pitch event
+                type: number
+                default: 0.99
+                exclusiveMinimum: 0
+                exclusiveMaximum: 1
+              quiet_wave_quantile:
+                description: pooled quantile of |wave elevation − median| not reached in a quiet-pitch event
+                type: number
+                default: 0.999
+                exclusiveMinimum: 0
+                exclusiveMaximum: 1
+              stats_stride:
+                description: pooled statistics use every stats_stride-th time sample
+                type: integer
+                default: 10
+                minimum: 1
       spectra:
-        description: Wind and wave amplitude spectra of each flagged event's window against a calm window of the same trial (fowt.spectra).
+        description: Wind and wave amplitude spectra of each flagged event's window against a calm window of the
+          same trial (fowt.analysis.spectra).
         type: object
         additionalProperties: false
         required: [categories]
@@ -214,31 +478,81 @@ properties:
           categories:
             description: Event categories whose events get spectra (empty = none).
             type: array
-            items: {enum: [wind_drop_surge, wave_surge, short_correlated, long_correlated, quiet_pitch]}
             uniqueItems: true
-          max_frequency_hz: {type: number, exclusiveMinimum: 0, description: Highest frequency stored (Hz).}
+            items:
+              type: string
+              enum: [wind_drop_surge, wave_surge, short_correlated, long_correlated, quiet_pitch]
+          max_frequency_hz:
+            description: Highest frequency stored (Hz).
+            type: number
+            default: 1.0
+            exclusiveMinimum: 0
       reruns:
-        description: Controlled re-runs of flagged events with the same wind / the same waves, and the wind-versus-wave verdict (fowt.reruns).
+        description: Controlled re-runs of flagged events with the same wind / the same waves, and the wind-versus-wave
+          verdict (fowt.analysis.reruns).
         type: object
         additionalProperties: false
         required: [realizations, categories]
         properties:
-          realizations: {type: integer, minimum: 1, maximum: 1000, description: R, the members of each random re-run family.}
+          realizations:
+            description: R, the members of each random re-run family.
+            type: integer
+            minimum: 1
+            maximum: 1000
           categories:
             description: Event categories whose events are re-run (empty = none).
             type: array
-            items: {enum: [wind_drop_surge, wave_surge, short_correlated, long_correlated, quiet_pitch]}
             uniqueItems: true
+            items:
+              type: string
+              enum: [wind_drop_surge, wave_surge, short_correlated, long_correlated, quiet_pitch]
           verdict:
-            description: fowt.analysis.criteria.VerdictRule; unset fields keep the library defaults.
+            description: fowt.analysis.criteria.VerdictRule (docs/events.md); unset fields keep the library defaults.
             type: object
             additionalProperties: false
             properties:
-              variable: {enum: [wind_speed, wave_elevation, surge, surge_velocity, heave, heave_velocity, pitch, pitch_rate, pitch_acceleration, rotor_speed, blade_pitch, tendon_tension]}
-              envelope_window_s: {type: number, exclusiveMinimum: 0}
-              context_s: {type: number, minimum: 0}
-              baseline_quantile: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-              min_correlation: {type: number, minimum: -1, maximum: 1}
-              min_persistence_ratio: {type: number, minimum: 0}
-              keep_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
-              lose_fraction: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+              variable:
+                description: the variable whose envelope is compared
+                type: string
+                enum: [wind_speed, wave_elevation, surge, surge_velocity, heave, heave_velocity, pitch, pitch_rate,
+                  pitch_acceleration, rotor_speed, blade_pitch, tendon_tension]
+                default: pitch_rate
+              envelope_window_s:
+                description: centred moving-RMS window of the envelope (s); the event detection's default
+                type: number
+                default: 50.0
+                exclusiveMinimum: 0
+              context_s:
+                description: the correlation is taken over the window widened by this on each side (s)
+                type: number
+                default: 100.0
+                minimum: 0
+              baseline_quantile:
+                description: 'without a given threshold: the original''s envelope quantile outside the window'
+                type: number
+                default: 0.9
+                exclusiveMinimum: 0
+                exclusiveMaximum: 1
+              min_correlation:
+                description: a re-run keeps the anomaly if its envelope correlation is at least this ...
+                type: number
+                default: 0.5
+                minimum: -1
+                maximum: 1
+              min_persistence_ratio:
+                description: '... and its persistence is at least this fraction of the original''s'
+                type: number
+                default: 0.5
+                minimum: 0
+              keep_fraction:
+                description: a family keeps the anomaly if at least this fraction of its re-runs keep it
+                type: number
+                default: 0.6
+                exclusiveMinimum: 0
+                exclusiveMaximum: 1
+              lose_fraction:
+                description: a family loses the anomaly if at most this fraction of its re-runs keep it
+                type: number
+                default: 0.2
+                exclusiveMinimum: 0
+                exclusiveMaximum: 1

@@ -4,7 +4,8 @@
 # RK4 at dt = 0.05 s, output every 0.5 s (3001 samples), 20 m/s mean hub wind with IEC class B
 # normal turbulence. Variants: config/quick.yaml (a demo in about a minute) and config/ci.yaml
 # (the tiny run of the tests); pass them with --configfile, they are merged on top of this file.
-# Every key is checked (workflow/schemas/config.schema.yaml and fowt.config) before any job runs.
+# Every key is checked (the study model fowt.pipeline.study; its generated JSON schema is
+# src/fowt/data/config.schema.yaml) before any job runs.
 # What re-runs when you change a key: docs/pipeline.md.
 
 # Trials 0 .. n_trials-1, simulated in blocks of block_size (one job and one Zarr chunk each).

@@ -22,6 +22,8 @@ from fowt.model.sea import WaveField
 ALPHA_PM = 0.0081
 PhaseMethod = Literal["seedsequence", "numpy-legacy"]
 PHASE_METHODS: tuple[str, ...] = ("seedsequence", "numpy-legacy")
+#: Phases from each trial's own wave stream; "numpy-legacy" is the authors' np.random.seed draw (Q14).
+DEFAULT_PHASE_METHOD = "seedsequence"
 
 
 def peak_frequency_hz(reference_wind_mps: float, gravity_mps2: float) -> float:

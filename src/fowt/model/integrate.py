@@ -13,9 +13,10 @@ from tqdm.auto import tqdm
 from fowt.model import constants as c
 from fowt.model.kernel import layout as pm
 from fowt.model.kernel import rk4 as k
-from fowt.model.kernel.lanes import LANES, MAX_COMPONENTS
+from fowt.model.kernel.lanes import LANES
+from fowt.model.kernel.layout import MAX_COMPONENTS
 from fowt.model.kernel.rhs import rhs_lanes
-from fowt.model.physics import Physics
+from fowt.model.physics import Physics, effective_physics
 from fowt.model.rotor import RotorTable
 from fowt.model.run import RunSettings
 from fowt.model.sea import WaveField
@@ -28,16 +29,17 @@ class CoarseTableWarning(UserWarning):
 
 
 def uses_nearest_lookup(physics: Physics, table: RotorTable) -> bool:
-    """Nearest-neighbour lookup is the paper's behaviour only on the authors' fine grid (Q7)."""
-    if physics.nearest_lookup and not table.is_fine:
+    """Whether the kernel looks C_p/C_t up by nearest neighbour: :func:`effective_physics`, with a
+    warning where that differs from what was asked for."""
+    effective = effective_physics(physics, table.is_fine)
+    if effective.nearest_lookup != physics.nearest_lookup:
         warnings.warn(
             f"rotor table {table.source} is coarse; nearest-neighbour lookup there would be an artefact "
             "of the table, so the paper preset interpolates bilinearly",
             CoarseTableWarning,
             stacklevel=3,
         )
-        return False
-    return physics.nearest_lookup
+    return effective.nearest_lookup
 
 
 def _wave_grid(waves: Sequence[WaveField | None]) -> WaveField | None:

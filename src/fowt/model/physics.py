@@ -15,6 +15,7 @@ import numpy as np
 
 from fowt.errors import FowtInputError
 from fowt.model import constants as c
+from fowt.model.kernel.layout import MAX_COMPONENTS
 
 QUIRK_SWITCHES: dict[str, str] = {
     "double_drag": "Q1: hydrodynamic drag (with bottom drag) summed twice",
@@ -76,9 +77,9 @@ class Physics:
         _check_finite("initial_blade_pitch_rad", self.initial_blade_pitch_rad)
         if self.fixed_blade_pitch_rad is not None:
             _check_finite("fixed_blade_pitch_rad", self.fixed_blade_pitch_rad)
-        if not isinstance(self.wave_components, int) or not 2 <= self.wave_components <= 1024:
+        if not isinstance(self.wave_components, int) or not 2 <= self.wave_components <= MAX_COMPONENTS:
             raise FowtInputError(
-                f"wave_components: {self.wave_components!r} is not allowed; use an integer from 2 to 1024"
+                f"wave_components: {self.wave_components!r} is not allowed; use an integer from 2 to {MAX_COMPONENTS}"
             )
         if self.wave_spectrum not in ("pierson-moskowitz", "jonswap"):
             raise FowtInputError(
@@ -140,3 +141,16 @@ def preset(name: str, **overrides: object) -> Physics:
             f"physics: unknown preset {name!r}; allowed: {', '.join(PRESETS)}"
         ) from None
     return base.replace(**overrides) if overrides else base
+
+
+def effective_physics(physics: Physics, table_is_fine: bool) -> Physics:
+    """The physics actually integrated with a rotor table (Q7).
+
+    The paper's nearest-neighbour lookup is its behaviour only on the authors' fine grid; on a
+    coarse table it would be an artefact of the table, so bilinear interpolation is used there.
+    Every other setting is integrated as given.
+    """
+    if physics.nearest_lookup and not table_is_fine:
+        return physics.replace(nearest_lookup=False)
+    return physics
+

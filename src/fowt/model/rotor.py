@@ -7,7 +7,7 @@ dimensionless) times a blade-pitch grid (columns, degrees). Two file formats are
   (one line, deg), "TSR vector" (one line), "Wind speed vector" (ignored), "Power coefficient",
   "Thrust coefficient" and "Torque coefficient" (ignored); each coefficient block has one row per
   TSR value and one column per pitch value.
-- netCDF (the authors' AeroDyn table ``Betti_NREL_5MW.nc``): dimensions ``TSR_values`` and
+- netCDF (the authors' AeroDyn table ``Betti_NREL_5MW.nc``, read with xarray): dimensions ``TSR_values`` and
   ``pitch_angles``, variables ``C_p`` and ``C_t`` over (TSR_values, pitch_angles) and the two grid
   variables, stored as float32. Every float32 is turned back into the short decimal the authors'
   text held (6 decimals, 2 for the pitch grid) by formatting and re-parsing it as float64.
@@ -25,9 +25,9 @@ from bisect import bisect_left, bisect_right
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
-import xarray as xr
 
 from fowt.errors import FowtInputError
 from fowt.model.rotor_sources import (
@@ -102,13 +102,33 @@ class RotorTable:
 
     @property
     def is_fine(self) -> bool:
-        """True if every pitch step is <= 0.2 deg and every TSR step <= 0.1 (the authors' grid)."""
-        pitch_step_deg = float(np.diff(self.pitch_deg).max())
-        tsr_step = float(np.diff(self.tsr).max())
-        return (
-            pitch_step_deg <= FINE_PITCH_STEP_DEG + _STEP_TOLERANCE
-            and tsr_step <= FINE_TSR_STEP + _STEP_TOLERANCE
-        )
+        """True on a grid as fine as the authors' (:func:`grid_is_fine`)."""
+        return grid_is_fine(self.tsr, self.pitch_deg)
+
+
+def grid_is_fine(tsr: np.ndarray, pitch_deg: np.ndarray) -> bool:
+    """True if every pitch step is <= 0.2 deg and every TSR step <= 0.1 (the authors' grid)."""
+    return (
+        float(np.diff(pitch_deg).max()) <= FINE_PITCH_STEP_DEG + _STEP_TOLERANCE
+        and float(np.diff(tsr).max()) <= FINE_TSR_STEP + _STEP_TOLERANCE
+    )
+
+
+def read_rotor_grid(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
+    """The (TSR, pitch in deg) grid of a table file, without reading its coefficients or xarray."""
+    path = Path(path)
+    if path.suffix.lower() == ".nc":
+        _require_netcdf_signature(path)
+        import netCDF4
+
+        try:
+            with netCDF4.Dataset(path) as dataset:
+                tsr, pitch_deg = (np.asarray(dataset.variables[name][:], dtype=np.float64) for name in (_NC_TSR, _NC_PITCH))
+        except (OSError, KeyError, RuntimeError) as exc:
+            raise FowtInputError(f"rotor table {path}: no readable {_NC_TSR} and {_NC_PITCH} grids ({_one_line(exc)})") from exc
+        return _text_decimals(tsr, _TSR_DECIMALS), _text_decimals(pitch_deg, _PITCH_DECIMALS) + 0.0
+    sections = _rosco_sections(path.read_text(encoding="utf-8"), str(path))
+    return _rosco_vector(sections, _ROSCO_TSR, str(path)), _rosco_vector(sections, _ROSCO_PITCH, str(path))
 
 
 def _require_ascending_grid(source: str, name: str, grid: np.ndarray) -> None:
@@ -255,6 +275,8 @@ def _read_netcdf(path: Path) -> RotorTable:
     """Read the AeroDyn-layout netCDF and recover the decimals of the authors' text."""
     _require_netcdf_signature(path)
     try:
+        import xarray as xr  # here: reading a table's grid or a ROSCO table needs no xarray
+
         with xr.open_dataset(path) as dataset:
             _require_netcdf_layout(dataset, path)
             tsr = dataset[_NC_TSR].values
@@ -290,7 +312,7 @@ def _require_netcdf_signature(path: Path) -> None:
         )
 
 
-def _require_netcdf_layout(dataset: xr.Dataset, path: Path) -> None:
+def _require_netcdf_layout(dataset: Any, path: Path) -> None:
     missing = [name for name in (_NC_CP, _NC_CT, _NC_TSR, _NC_PITCH) if name not in dataset.variables]
     if missing:
         raise FowtInputError(

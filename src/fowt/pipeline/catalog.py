@@ -1,14 +1,16 @@
 """A static STAC catalog (pystac) of a results folder: one item per product, with its provenance.
 
-``results/catalog/catalog.json`` links one item per product (:data:`PRODUCTS`: ``seeds``,
-``ensemble``, ``bands``, ``distributions``, ``steady``, ``kd_sweep``, ``extremes``,
-``heave_pitch``, ``pitch_heave``, ``heave_pitch_pdfs``, ``events``, ``spectra``, ``reruns``).
-Each item's assets point at the product's files with relative links (the catalog is
-self-contained: copy or serve the whole results folder and it still resolves): its ``data``, its
-``figure``, the files of :data:`EXTRA_ASSETS` (tables, per-variable and per-event figures), and
-the per-event files a store lists in its ``fowt_assets`` attribute (the spectra and re-runs of
-each flagged event). Its properties carry the provenance the stores hold in their attributes
-(for the events table, which is a CSV, those of ``events/criteria.json``):
+``results/catalog/catalog.json`` links one item per product that is an item of the products
+registry (:func:`fowt.pipeline.products.items`: ``seeds``, ``ensemble``, ``bands``,
+``distributions``, ``steady``, ``kd_sweep``, ``extremes``, ``heave_pitch``, ``pitch_heave``,
+``heave_pitch_pdfs``, ``events``, ``spectra``, ``reruns``). Each item's assets point at the
+product's files with relative links (the catalog is self-contained: copy or serve the whole
+results folder and it still resolves): its ``data``, its ``figure``, the products the registry
+lists as more assets of the item (tables, the simulation's sources, folders of per-variable and
+per-event figures: one asset per file), and the per-event files a store lists in its
+:data:`~fowt.pipeline.products.ASSETS_ATTR` attribute (the spectra and re-runs of each flagged
+event). Its properties carry the provenance the stores hold in their attributes (for the events
+table, which is a CSV, those of its ``provenance`` product, ``events/criteria.json``):
 
 - ``processing:software`` (fowt version) and ``processing:lineage`` (the stage), from the STAC
   processing extension;
@@ -30,67 +32,36 @@ import json
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from fowt.errors import FowtInputError
+from fowt.pipeline import products
 from fowt.store import atomic_path
 
 PROCESSING_EXTENSION = "https://stac-extensions.github.io/processing/v1.2.0/schema.json"
-ZARR_MEDIA_TYPE = "application/vnd+zarr"
 CATALOG_ID = "fowt-results"
 
-#: (item id, store or file, figure, title, derived from)
-PRODUCTS: tuple[tuple[str, str, str | None, str, str | None], ...] = (
-    ("seeds", "seeds.csv", None, "Per-trial seeds (trial, wind_seed, wave_seed) from one root SeedSequence", None),
-    ("ensemble", "ensemble.zarr", None, "Ensemble of stochastic trials, dims (trial, time)", "seeds"),
-    ("bands", "bands.zarr", "figures/bands.png", "Percentile bands across the ensemble at every time", "ensemble"),
-    (
-        "distributions",
-        "distributions.zarr",
-        "figures/distributions.png",
-        "Pooled-state and per-trial extreme-value distributions",
-        "ensemble",
-    ),
-    ("steady", "steady.zarr", "figures/steady.png", "Steady validation runs (constant wind, still water)", None),
-    ("kd_sweep", "kd_sweep.zarr", "figures/kd_sweep.png", "Derivative-gain sweep of the rotor-speed spread", None),
-    ("extremes", "extremes.zarr", None, "Per-trial maxima and minima of every variable, and GEV fits of their extremes", "ensemble"),
-    ("heave_pitch", "heave_pitch.zarr", "figures/heave_pitch.png", "Pitch binned by heave (mean, percentiles, Pearson r)", "ensemble"),
-    ("pitch_heave", "pitch_heave.zarr", "figures/heave_pitch.png", "Heave binned by pitch (mean, percentiles, Pearson r)", "ensemble"),
-    (
-        "heave_pitch_pdfs",
-        "heave_pitch_pdfs.zarr",
-        "figures/heave_pitch.png",
-        "PDFs of pitch at extreme heave and of heave at extreme pitch",
-        "ensemble",
-    ),
-    ("events", "events.csv", None, "Flagged events: at most top_k per category, with windows, scores and peaks", "ensemble"),
-    ("spectra", "spectra.zarr", None, "Wind and wave spectra of each flagged event against a calm window", "events"),
-    ("reruns", "reruns.zarr", None, "Controlled re-runs of flagged events (same wind / same waves) and their verdicts", "events"),
-)
-#: More files of an item: (asset key, path or glob relative to the results folder, media type,
-#: roles, title); a glob gives one asset per file, keyed ``<key>-<file stem>``. Missing files are
-#: left out.
-EXTRA_ASSETS: dict[str, tuple[tuple[str, str, str, tuple[str, ...], str], ...]] = {
-    "extremes": (
-        ("gev-table", "extremes/gev.csv", "text/csv", ("data",), "GEV fits: one row per variable and kind"),
-        ("cooccurrence", "extremes/cooccurrence.csv", "text/csv", ("data",),
-         "Co-occurrence: every channel at each channel's per-trial extremes"),
-        ("figure", "figures/gev/*.png", "image/png", ("overview",), "GEV fit and return levels"),
-    ),
-    "events": (
-        ("criteria", "events/criteria.json", "application/json", ("metadata",), "The detection criteria and top_k"),
-        ("levels", "events/levels.json", "application/json", ("metadata",), "The pooled normal levels of the criteria"),
-        ("figure", "figures/events/*.png", "image/png", ("overview",), "Event trajectory against the ensemble bands"),
-    ),
-    "reruns": (
-        ("verdicts", "verdicts.csv", "text/csv", ("data",), "Verdict of every re-run event"),
-        ("summary", "reruns_summary.csv", "text/csv", ("data",), "How often the paper's conclusion holds"),
-    ),
-}
-#: A JSON file whose top-level keys give the provenance of a non-Zarr product.
-PROVENANCE_FILES: dict[str, str] = {"events": "events/criteria.json"}
-#: The attribute in which a store lists per-event assets (JSON: key, href, media_type, roles, title).
-ASSETS_ATTR = "fowt_assets"
+
+class CatalogItem(NamedTuple):
+    """One item of the catalog: its id, file and figure (relative to ``results/``), title, source item."""
+
+    id: str
+    path: str
+    figure: str | None
+    title: str
+    derived_from: str | None
+
+    @classmethod
+    def of(cls, product: products.Product) -> CatalogItem:
+        figure = products.path(product.figure) if product.figure else None
+        return cls(product.name, products.path(product.name), figure, product.description, product.derived_from)
+
+
+#: The items the catalog lists, in order: the registry's (a caller may narrow them, or add its own
+#: as plain tuples of the same five fields, as the dashboard's tests do).
+PRODUCTS: tuple[CatalogItem, ...] = tuple(CatalogItem.of(product) for product in products.items())
+#: (key, file, media type, roles, title) of one asset.
+Asset = tuple[str, Path, str, list[str], str]
 PROVENANCE_KEYS = (
     "config_hash",
     "source_config_hash",
@@ -98,6 +69,7 @@ PROVENANCE_KEYS = (
     "physics_preset",
     "physics_switches",
     "physics_settings",
+    "physics_requested",
     "rotor_table",
     "rotor_table_sha256",
     "rotor_table_license",
@@ -149,7 +121,6 @@ def build_catalog(
 
     results = Path(results)
     output = Path(output)
-    catalog_dir = output.parent
     study = dict(study or {})
     description = (
         f"fowt results: {study.get('n_trials', '?')} trials, preset {study.get('preset', '?')}, "
@@ -161,57 +132,42 @@ def build_catalog(
         description=description,
         extra_fields={"fowt:study": study, "fowt:version": _fowt_version()},
     )
+    entries = [CatalogItem._make(entry) for entry in PRODUCTS]
     items: dict[str, pystac.Item] = {}
-    assets_for: dict[str, list[tuple[str, Path, str, list[str], str]]] = {}
-    for item_id, name, figure, title, _ in PRODUCTS:
-        path = results / name
+    assets_for: dict[str, list[Asset]] = {}
+    for entry in entries:
+        path = results / entry.path
         if not path.exists():
             continue
-        properties: dict[str, Any] = {"title": title, "processing:lineage": f"fowt pipeline stage {item_id!r}"}
-        if path.suffix == ".zarr":
-            attrs = _zarr_attrs(path)
-            properties["processing:software"] = {"fowt": attrs.get("fowt_version", _fowt_version())}
-            for key in PROVENANCE_KEYS:
-                if key in attrs:
-                    properties[f"fowt:{key}"] = _maybe_json(attrs[key])
-            media, roles = ZARR_MEDIA_TYPE, ["data"]
-        else:
-            attrs = _json_attrs(results / PROVENANCE_FILES[item_id]) if item_id in PROVENANCE_FILES else {}
-            properties["processing:software"] = {"fowt": attrs.get("fowt_version", _fowt_version())}
-            for key in PROVENANCE_KEYS:
-                if key in attrs:
-                    properties[f"fowt:{key}"] = _maybe_json(attrs[key])
-            if "seed_root" in study:
-                properties.setdefault("fowt:seed_root", study["seed_root"])
-            if "n_trials" in study:
-                properties.setdefault("fowt:n_trials", study["n_trials"])
-            media, roles = "text/csv", ["data"]
-        item = pystac.Item(
-            id=item_id,
+        product = products.get(entry.id)
+        attrs = _provenance_attrs(results, product, path)
+        items[entry.id] = pystac.Item(
+            id=entry.id,
             geometry=None,
             bbox=None,
             datetime=_mtime(path),
-            properties=properties,
+            properties=_properties(entry, attrs, {} if product.kind == products.ZARR else study),
             stac_extensions=[PROCESSING_EXTENSION],
         )
-        assets = [("data", path, media, roles, title)]
-        if figure and (results / figure).exists():
-            assets.append(("figure", results / figure, pystac.MediaType.PNG, ["overview"], f"Figure: {title}"))
-        if item_id == "ensemble":
-            assets.extend(_simulation_assets(results, path))
-        assets.extend(_extra_assets(results, item_id, attrs))
-        assets_for[item_id] = assets
-        items[item_id] = item
-        catalog.add_item(item)
+        assets_for[entry.id] = _item_assets(results, entry, product, attrs)
+        catalog.add_item(items[entry.id])
     if not items:
         raise FowtInputError(f"catalog: no products in {results}; run the pipeline first")
-    for item_id, _, _, _, source in PRODUCTS:
-        if item_id in items and source in items:
-            items[item_id].add_link(pystac.Link(rel="derived_from", target=items[source], media_type=pystac.MediaType.GEOJSON))
+    for entry in entries:
+        if entry.id in items and entry.derived_from in items:
+            link = pystac.Link(rel="derived_from", target=items[entry.derived_from], media_type=pystac.MediaType.GEOJSON)
+            items[entry.id].add_link(link)
+    _save(catalog, items, assets_for, output)
+    return output
+
+
+def _save(catalog: Any, items: Mapping[str, Any], assets_for: Mapping[str, list[Asset]], output: Path) -> None:
+    """Save the catalog folder (the folder of ``output``) whole: every item with its assets' relative links."""
+    import pystac
 
     # Written beside its final place and renamed into it: the temporary folder is a sibling of
     # the catalog folder, so the relative links computed there hold after the rename.
-    with atomic_path(catalog_dir) as tmp:
+    with atomic_path(output.parent) as tmp:
         tmp.mkdir(parents=True)
         # (a file href: a folder name with a dot, like catalog.tmp-123, would be taken for a file)
         catalog.normalize_hrefs(str(tmp.resolve() / "catalog.json"))
@@ -224,7 +180,40 @@ def build_catalog(
         written = tmp / "catalog.json"
         if written.name != output.name:
             written.rename(tmp / output.name)
-    return output
+
+
+def _provenance_attrs(results: Path, product: products.Product, path: Path) -> dict[str, Any]:
+    """Where an item's provenance is: a store's root attributes, else the top-level keys of its
+    ``provenance`` product (a JSON file), else nothing."""
+    if product.kind == products.ZARR:
+        return _zarr_attrs(path)
+    return _json_attrs(results / products.path(product.provenance)) if product.provenance else {}
+
+
+def _properties(entry: CatalogItem, attrs: Mapping[str, Any], study: Mapping[str, Any]) -> dict[str, Any]:
+    """An item's properties: its title, lineage and software, the provenance in ``attrs``, and
+    (where those lack them) the seed root and trial count of ``study``."""
+    properties: dict[str, Any] = {"title": entry.title, "processing:lineage": f"fowt pipeline stage {entry.id!r}"}
+    properties["processing:software"] = {"fowt": attrs.get("fowt_version", _fowt_version())}
+    for key in PROVENANCE_KEYS:
+        if key in attrs:
+            properties[f"fowt:{key}"] = _maybe_json(attrs[key])
+    for key in ("seed_root", "n_trials"):
+        if key in study:
+            properties.setdefault(f"fowt:{key}", study[key])
+    return properties
+
+
+def _item_assets(results: Path, entry: CatalogItem, product: products.Product, attrs: Mapping[str, Any]) -> list[Asset]:
+    """An item's assets: its data, its figure, (the ensemble) the simulation's sources, and the rest."""
+    assets: list[Asset] = [(products.DATA, results / entry.path, product.media_type, list(product.roles), entry.title)]
+    if entry.figure and (results / entry.figure).exists():
+        assets.append(("figure", results / entry.figure, products.MEDIA_TYPES[products.PNG], list(products.FIGURE_ROLES),
+                       f"Figure: {entry.title}"))
+    if entry.id == "ensemble":
+        assets.extend(_simulation_assets(results, attrs))
+    assets.extend(_extra_assets(results, entry.id, attrs))
+    return assets
 
 
 def _json_attrs(path: Path) -> dict[str, Any]:
@@ -235,17 +224,29 @@ def _json_attrs(path: Path) -> dict[str, Any]:
     return data if isinstance(data, dict) else {}
 
 
-def _extra_assets(results: Path, item_id: str, attrs: Mapping[str, Any]) -> list[tuple[str, Path, str, list[str], str]]:
-    """:data:`EXTRA_ASSETS` of an item that exist, and the per-event files its store lists (``fowt_assets``)."""
-    out: list[tuple[str, Path, str, list[str], str]] = []
-    for key, pattern, media, roles, title in EXTRA_ASSETS.get(item_id, ()):
-        if any(ch in pattern for ch in "*?["):
-            for path in sorted(results.glob(pattern)):
-                if path.is_file():
-                    out.append((f"{key}-{path.stem}", path, media, list(roles), f"{title}: {path.stem}"))
-        elif (results / pattern).exists():
-            out.append((key, results / pattern, media, list(roles), title))
-    listed = _maybe_json(attrs.get(ASSETS_ATTR, []))
+def _registry_assets(results: Path, item_id: str) -> list[Asset]:
+    """The products the registry lists as more assets of the item (not the simulation's sources),
+    those that exist: a file, or each file of a folder (keyed ``<asset>-<file stem>``)."""
+    out: list[Asset] = []
+    for product in products.assets_of(item_id):
+        if product.fields:
+            continue  # the simulation's sources: _simulation_assets
+        path = results / product.path
+        if product.kind == products.FOLDER:
+            for file in sorted(path.glob(product.files or "*")):
+                if file.is_file():
+                    out.append((f"{product.asset}-{file.stem}", file, product.media_type, list(product.roles),
+                                f"{product.description}: {file.stem}"))
+        elif path.exists():
+            out.append((product.asset, path, product.media_type, list(product.roles), product.description))
+    return out
+
+
+def _listed_assets(results: Path, attrs: Mapping[str, Any]) -> list[Asset]:
+    """The per-event files a store lists in its :data:`~fowt.pipeline.products.ASSETS_ATTR`
+    attribute, those that exist inside the results folder."""
+    out: list[Asset] = []
+    listed = _maybe_json(attrs.get(products.ASSETS_ATTR, []))
     for asset in listed if isinstance(listed, list) else []:
         try:
             path = (results / str(asset["href"])).resolve()
@@ -255,40 +256,41 @@ def _extra_assets(results: Path, item_id: str, attrs: Mapping[str, Any]) -> list
         if path.exists() and path.is_relative_to(results.resolve()):
             out.append((key, path, str(asset.get("media_type", "application/octet-stream")),
                         list(asset.get("roles", ["data"])), str(asset.get("title", key))))
+    return out
+
+
+def _extra_assets(results: Path, item_id: str, attrs: Mapping[str, Any]) -> list[Asset]:
+    """The item's registry assets, then the files its store lists; the first of each key, never ``data`` or ``figure``."""
     seen: set[str] = set()
     unique = []
-    for asset in out:  # asset keys are unique within an item
-        if asset[0] not in seen and asset[0] not in ("data", "figure"):
+    for asset in _registry_assets(results, item_id) + _listed_assets(results, attrs):
+        if asset[0] not in seen and asset[0] not in (products.DATA, "figure"):
             seen.add(asset[0])
             unique.append(asset)
     return unique
 
 
-def _simulation_assets(results: Path, ensemble: Path) -> list[tuple[str, Path, str, list[str], str]]:
-    """The ensemble's sources: the simulation spec, the rotor table and every block."""
-    attrs = _zarr_attrs(ensemble)
+def _simulation_assets(results: Path, attrs: Mapping[str, Any]) -> list[Asset]:
+    """The ensemble's sources (its attributes name them): the simulation spec, the rotor table and every block."""
     simulation_hash = attrs.get("config_hash")
-    out: list[tuple[str, Path, str, list[str], str]] = []
     if not simulation_hash:
-        return out
-    block_dir = results / "blocks" / str(simulation_hash)
-    spec = block_dir / "simulation.json"
-    if spec.exists():
-        out.append(("simulation-spec", spec, "application/json", ["metadata"], "Simulation settings (the hashed spec)"))
+        return []
+    out: list[Asset] = []
+    spec = products.get("simulation_spec")
+    spec_path = results / products.path(spec.name, simulation_hash=simulation_hash)
+    if spec_path.exists():
+        out.append((spec.asset, spec_path, spec.media_type, list(spec.roles), spec.description))
+    rotor = products.get("rotor_table")
     sha = str(attrs.get("rotor_table_sha256", ""))
-    for table in sorted((results / "inputs").glob(f"rotor-{sha[:16]}*")) if sha else []:
-        out.append(("rotor-table", table, "text/plain" if table.suffix == ".txt" else "application/netcdf", ["metadata"], "Rotor table (C_p, C_t)"))
+    for table in sorted(results.glob(products.path(rotor.name, sha256=sha, suffix="*"))) if sha else []:
+        media = "text/plain" if table.suffix == ".txt" else rotor.media_type  # a ROSCO text table
+        out.append((rotor.asset, table, media, list(rotor.roles), rotor.description))
+    block = products.get("block")
+    folder = Path(products.pattern(block.name, simulation_hash=simulation_hash)).parent
     for name in attrs.get("blocks", []):
-        block = block_dir / name
-        parts = block.stem.split("-")
-        if block.exists() and len(parts) == 3 and parts[1].isdigit() and parts[2].isdigit():
-            out.append(
-                (
-                    f"block-{parts[1]}-{parts[2]}",
-                    block,
-                    ZARR_MEDIA_TYPE,
-                    ["data", "source"],
-                    f"Simulation block, trials {int(parts[1])}..{int(parts[2]) - 1}",
-                )
-            )
+        found = products.identify((folder / name).as_posix())
+        if found and found[0] is block and (results / folder / name).exists():
+            start, stop = found[1]["start"], found[1]["stop"]
+            out.append((f"{block.asset}-{start}-{stop}", results / folder / name, block.media_type, list(block.roles),
+                        f"{block.description}, trials {int(start)}..{int(stop) - 1}"))
     return out

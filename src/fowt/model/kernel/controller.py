@@ -7,9 +7,8 @@ limited to 8°/s and 0–45°.
 
 from __future__ import annotations
 
-from numba import njit
-
 from fowt.model import constants as c
+from fowt.model.kernel.jit import inline
 
 _KP_BASE = (
     c.CONTROLLER_AP * 2.0 * c.DRIVETRAIN_INERTIA_KGM2 * c.RATED_ROTOR_SPEED_RADPS * c.CONTROLLER_DAMPING
@@ -21,14 +20,14 @@ _KI_BASE = (
 )
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def scheduled_gains(beta_rad: float) -> tuple[float, float]:
     """Gain-scheduled (K_p, K_i) at pitch β (§6): base gains times 1/(1 + β/β_k)."""
     schedule = 1.0 / (1.0 + beta_rad / c.GAIN_SCHEDULE_PITCH_RAD)
     return _KP_BASE * schedule, _KI_BASE * schedule
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def paper_pid(beta: float, integral: float, error_prev: float, rotor_pre: float, dt: float, kd: float) -> tuple[float, float, float]:
     """The authors' incremental PID (Q6): β ← clamp(β + limit(P + I + D)), using the pre-step speed."""
     kp, ki = scheduled_gains(beta)
@@ -43,7 +42,7 @@ def paper_pid(beta: float, integral: float, error_prev: float, rotor_pre: float,
     return beta, integral, error
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def standard_pid(beta: float, integral: float, error_prev: float, rotor_now: float, dt: float, kd: float) -> tuple[float, float, float]:
     """Gain-scheduled PID with absolute command, rate and range limits and anti-windup."""
     kp, ki = scheduled_gains(beta)

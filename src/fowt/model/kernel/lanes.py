@@ -1,4 +1,4 @@
-"""Trajectory lanes: the SIMD width of the kernels, numba's vectorizer settings and stack work arrays.
+"""Trajectory lanes: the SIMD width of the kernels and stack work arrays.
 
 Trajectories advance in groups of ``LANES`` that share the time grid; every per-trajectory quantity
 is an array over the group's lanes, so the hot loops run as SIMD across trajectories. Work arrays
@@ -9,33 +9,18 @@ same whatever its position in a group.
 
 from __future__ import annotations
 
-import os
-
-import llvmlite.binding as llvm
 import numba
 import numpy as np
-from numba import njit, types
+from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+from fowt.model.kernel.jit import inline_uncached
+from fowt.model.kernel.layout import MAX_COMPONENTS
+
 LANES = 16
-MAX_COMPONENTS = 1024
 
 
-def _configure_numba() -> None:
-    """Let LLVM vectorize the unrolled lane loops (SLP) and use 512-bit registers where the CPU has them.
-
-    Both must be set before numba builds its code generator; the user's environment variables win.
-    """
-    if "NUMBA_SLP_VECTORIZE" not in os.environ:
-        numba.config.SLP_VECTORIZE = 1
-    if "NUMBA_CPU_FEATURES" not in os.environ:
-        features = llvm.get_host_cpu_features().flatten()
-        if "+avx512f" in features.split(","):
-            numba.config.CPU_FEATURES = features + ",-prefer-256-bit"
-
-
-_configure_numba()
 
 # Parameter vector layout (float64), built by fowt.model.integrate.kernel_parameters.
 
@@ -56,7 +41,7 @@ def stack_allocator(rows: int):
 
         return types.CPointer(types.float64)(), codegen
 
-    @njit(error_model="numpy", inline="always")
+    @inline_uncached
     def allocate() -> np.ndarray:
         return numba.carray(pointer(), (rows, LANES))
 

@@ -1,4 +1,8 @@
-"""Layout of the kernels' parameter vector (float64), built by :func:`fowt.model.integrate.kernel_parameters`."""
+"""Layout of the kernels' parameter vector (float64), built by :func:`fowt.model.integrate.kernel_parameters`,
+and the kernels' fixed sizes (light: the config checks its limits against them without numba)."""
+
+#: Most wave components a trajectory may have: its work arrays live on the stack.
+MAX_COMPONENTS = 1024
 
 P_DRAG_FACTOR = 0  # 2 (Q1) or 1
 P_PARALLEL_SIGN = 1  # +1 (Q2) or -1

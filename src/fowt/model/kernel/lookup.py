@@ -6,10 +6,11 @@ The slow references are :func:`fowt.model.rotor.lookup_nearest` and :func:`fowt.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from fowt.model.kernel.jit import inline, jit
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def _grid_index(grid: np.ndarray, value: float) -> int:
     """bisect_left(grid, value) on an ascending grid, started from the uniform-grid guess."""
     n = grid.size
@@ -28,7 +29,7 @@ def _grid_index(grid: np.ndarray, value: float) -> int:
     return idx
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def _nearest(grid: np.ndarray, value: float) -> int:
     """The authors' nearest-neighbour index: ties go to the upper node, outside values clamp."""
     idx = _grid_index(grid, value)
@@ -37,7 +38,7 @@ def _nearest(grid: np.ndarray, value: float) -> int:
     return idx
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def _bracket(grid: np.ndarray, value: float) -> tuple[int, float]:
     """Lower node and weight in [0, 1] of the clamped linear interpolation on ``grid``."""
     idx = min(max(_grid_index(grid, value) - 1, 0), grid.size - 2)
@@ -45,7 +46,7 @@ def _bracket(grid: np.ndarray, value: float) -> tuple[int, float]:
     return idx, min(max(weight, 0.0), 1.0)
 
 
-@njit(cache=True, error_model="numpy")
+@jit()
 def rotor_coefficients(
     tsr_grid: np.ndarray, pitch_grid_deg: np.ndarray, cp: np.ndarray, ct: np.ndarray,
     tsr: float, pitch_deg: float, nearest: bool,

@@ -8,9 +8,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from fowt.model import constants as c
+from fowt.model.kernel.jit import inline
 from fowt.model.kernel.lanes import LANES
 from fowt.model.kernel.layout import (
     P_AXIAL_INERTIA,
@@ -40,7 +40,7 @@ _TENDON_WEIGHT = c.TENDON_NET_WEIGHT_NPM * c.TENDON_LENGTH_M
 _RHO_G = c.RHO_WATER_KGPM3 * c.GRAVITY_MPS2
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def rhs_lanes(
     prm: np.ndarray, x: np.ndarray, t: float, wind: np.ndarray, beta: np.ndarray,
     tsr_grid: np.ndarray, pitch_grid_deg: np.ndarray, cp: np.ndarray, ct: np.ndarray,
@@ -84,7 +84,7 @@ def rhs_lanes(
         _rhs_point(prm, x[:, lane], wind[lane], beta[lane], elevation[lane], h_sub_lane[lane], kin[:, lane],
                    tsr_grid, pitch_grid_deg, cp, ct, dxdt[:, lane], tension, lane)
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def _arctan_sin_cos(p: float, q: float, length: float) -> tuple[float, float]:
     """sin and cos of θ = arctan(p/q) (plain arctan, as the authors wrote it) with length = √(p² + q²)."""
     if q < 0.0:
@@ -92,7 +92,7 @@ def _arctan_sin_cos(p: float, q: float, length: float) -> tuple[float, float]:
     return p / length, q / length
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def _rhs_point(
     prm: np.ndarray, x: np.ndarray, wind_mps: float, beta_rad: float, mean_elevation_m: float, h_sub: float,
     kin: np.ndarray, tsr_grid: np.ndarray, pitch_grid_deg: np.ndarray, cp: np.ndarray, ct: np.ndarray,

@@ -12,10 +12,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
 from fowt.model import constants as c
 from fowt.model.kernel.controller import paper_pid, scheduled_gains, standard_pid
+from fowt.model.kernel.jit import inline, jit
 from fowt.model.kernel.lanes import LANES, stack_7, stack_9, stack_12, stack_components
 from fowt.model.kernel.layout import P_FIXED_PITCH, P_INCREMENTAL_PID, P_INITIAL_PITCH, P_OUTPUT_X
 from fowt.model.kernel.rhs import rhs_lanes
@@ -31,7 +32,7 @@ CH_ELEVATION = 11
 N_CHANNELS = 12
 
 
-@njit(cache=True, error_model="numpy")
+@jit()
 def _record(out: np.ndarray, trajectories: np.ndarray, sample: int, x: np.ndarray, beta: np.ndarray,
             wind: np.ndarray, tension: np.ndarray, omega_dot: np.ndarray, elevation: np.ndarray) -> None:
     for lane in range(LANES):
@@ -47,7 +48,7 @@ def _record(out: np.ndarray, trajectories: np.ndarray, sample: int, x: np.ndarra
         out[CH_ELEVATION, traj, sample] = elevation[lane]
 
 
-@njit(cache=True, error_model="numpy", fastmath={"contract"})
+@jit(fastmath={"contract"})
 def integrate_group(
     prm: np.ndarray, x0: np.ndarray, wind: np.ndarray, gains: np.ndarray, trajectories: np.ndarray, dt: float,
     n_steps: int,
@@ -113,7 +114,7 @@ def integrate_group(
                      omegas, y_re, y_im, scratch, tension_scratch)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def _advance(
     prm: np.ndarray, x: np.ndarray, xs: np.ndarray, k1: np.ndarray, k2: np.ndarray, k3: np.ndarray,
     k4: np.ndarray, t: float, dt: float, wind_now: np.ndarray, beta: np.ndarray, integral: np.ndarray,
@@ -156,7 +157,7 @@ def _advance(
                 )
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
+@jit(parallel=True)
 def integrate_batch(
     prm: np.ndarray, x0: np.ndarray, wind: np.ndarray, gains: np.ndarray, groups: np.ndarray, dt: float,
     n_steps: int,

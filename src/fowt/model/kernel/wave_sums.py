@@ -16,15 +16,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from fowt.model.kernel.jit import inline
 from fowt.model.kernel.lanes import LANES, stack_6, stack_7, stack_8
 from fowt.model.kernel.layout import P_DEPTH_QUIRK, P_WAVE_DF, P_WAVE_DIRECTION, P_WAVE_F0, P_WAVE_KAPPA
 
 _PI = math.pi
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def _sin_small(a: float) -> float:
     """sin a; the series to a⁷ is exact to rounding for |a| < 1e-3, where a call would be wasted."""
     if abs(a) >= 1e-3:
@@ -33,7 +33,7 @@ def _sin_small(a: float) -> float:
     return a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0)))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def _expm1_small(y: float) -> float:
     """exp(y) − 1; the series to y⁸ is exact to rounding for |y| < 1e-2."""
     if abs(y) >= 1e-2:
@@ -44,7 +44,7 @@ def _expm1_small(y: float) -> float:
     return y * term
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def _phasor_start(prm: np.ndarray, t: float, x: float, direction: float) -> tuple[float, float, float, float, float, float]:
     """P_0, R_0 and g = e^{2iA} − 1 of the recurrence for θ_j − φ_j = C + B j + A j² at (x, t).
 
@@ -59,7 +59,7 @@ def _phasor_start(prm: np.ndarray, t: float, x: float, direction: float) -> tupl
     return math.cos(cc), math.sin(cc), math.cos(a + b), math.sin(a + b), -2.0 * sin_a * sin_a, _sin_small(2.0 * a)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def wave_products(
     prm: np.ndarray, t: float, x_lane: np.ndarray, k_re: np.ndarray, k_im: np.ndarray,
     weights: np.ndarray, y_re: np.ndarray, y_im: np.ndarray, elevation: np.ndarray,
@@ -99,7 +99,7 @@ def wave_products(
         elevation[lane] = state[6, lane]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def _depth_start(prm: np.ndarray, z: float) -> tuple[float, float, float]:
     """D_0, S_0 and T − 1 of exp(k_j z) = exp(κ z (f0 + jΔf)²): D_{j+1} = D_j S_j, S_{j+1} = S_j T."""
     f0, df, kappa = prm[P_WAVE_F0], prm[P_WAVE_DF], prm[P_WAVE_KAPPA]
@@ -110,13 +110,13 @@ def _depth_start(prm: np.ndarray, z: float) -> tuple[float, float, float]:
     )
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def _depth_start_cubed(d: float, s: float, t_minus_1: float) -> tuple[float, float, float]:
     """The recurrence start at depth 3z from the one at z: exp(3 k z) = exp(k z)³."""
     return d * d * d, s * s * s, t_minus_1 * (3.0 + t_minus_1 * (3.0 + t_minus_1))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline
 def wave_kinematics(
     prm: np.ndarray, z0: np.ndarray, z1: np.ndarray, omegas: np.ndarray,
     y_re: np.ndarray, y_im: np.ndarray, kin: np.ndarray,

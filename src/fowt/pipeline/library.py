@@ -1,0 +1,130 @@
+"""The study config's models of the settings the library types itself, generated from its dataclasses.
+
+:class:`~fowt.model.physics.Physics` (as overrides of a preset, without defaults),
+:class:`~fowt.inputs.environment.Environment`, :class:`~fowt.model.run.RunSettings` (every key
+required), :class:`~fowt.analysis.criteria.EventCriteria` and
+:class:`~fowt.analysis.criteria.VerdictRule`: each field's type, default and (where the library
+documents it) description come from the dataclass (:func:`~fowt.pipeline.fields.fields_model`);
+what is added here is the range the JSON schema states and, for the time grid, the rules relating
+its keys. The dataclass is built from the validated fields (:class:`~fowt.pipeline.fields.BuiltBy`
+in :mod:`fowt.pipeline.study`), so its own ``__post_init__`` checks run too.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import model_validator
+
+from fowt.analysis.criteria import EventCriteria, VerdictRule, field_docs
+from fowt.inputs.environment import TURBULENCE_CLASSES, Environment
+from fowt.model.kernel.layout import MAX_COMPONENTS
+from fowt.model.physics import QUIRK_SWITCHES, Physics
+from fowt.model.run import RunSettings
+from fowt.pipeline.fields import Overrides, Section, fail, fields_model, unique_list, whole_steps
+from fowt.variables import VARIABLES
+
+#: The kernel's stack arrays hold at most this many wave components (fowt.model.kernel.lanes).
+
+Variable = Literal[tuple(VARIABLES)]  # type: ignore[valid-type]
+POSITIVE = {"gt": 0}
+NON_NEGATIVE = {"ge": 0}
+FRACTION = {"gt": 0, "lt": 1}
+
+PhysicsOverrides = fields_model(
+    Physics, "PhysicsOverrides", "Individual physics settings on top of the preset (see docs/physics.md).",
+    exclude=("name",), docs=QUIRK_SWITCHES, base=Overrides,
+    ranges={
+        "wave_components": {"ge": 2, "le": MAX_COMPONENTS},
+        "jonswap_gamma": POSITIVE,
+        "wave_band_low_fpm": POSITIVE,
+        "wave_band_high_fpm": POSITIVE,
+        "initial_state": {
+            "min_length": 7, "max_length": 7,
+            "description": "[surge, surge velocity, heave, heave velocity, pitch, pitch rate, rotor speed] in the Betti frame",
+        },
+    },
+)
+PHYSICS_OVERRIDE_KEYS = tuple(PhysicsOverrides.model_fields)
+
+EnvironmentFields = fields_model(
+    Environment, "EnvironmentFields", "Mean hub wind, IEC turbulence and the sea state's reference wind.",
+    ranges={
+        "mean_wind_mps": {**POSITIVE, "description": "Mean hub-height wind speed (m/s)."},
+        "wind_model": {"description": "IEC turbulence spectrum (von Karman or Kaimal)."},
+        "turbulence_class": {"type": Literal[TURBULENCE_CLASSES], "description": "IEC normal-turbulence class."},
+        "hub_height_m": {**POSITIVE, "description": "Hub height (m)."},
+        "wave_reference_wind_mps": {**POSITIVE, "description": "U_19.5 of the wave spectrum; null = the mean hub wind (D6)."},
+    },
+)
+
+
+class _RunRules(Section):
+    """The rules of the time grid (its fields come from :class:`RunSettings`, in :data:`RunFields`)."""
+
+    @model_validator(mode="after")
+    def _grid(self) -> _RunRules:
+        duration, spin_up, dt, output_dt = self.duration_s, self.spin_up_s, self.dt_s, self.output_dt_s  # type: ignore[attr-defined]
+        if spin_up >= duration:
+            raise fail(("spin_up_s",), spin_up, f"it must be shorter than run.duration_s ({duration:g} s)")
+        if output_dt < dt:
+            raise fail(("output_dt_s",), output_dt, f"it must be at least run.dt_s ({dt:g} s)")
+        kept = duration - spin_up
+        if output_dt > kept:
+            raise fail(("output_dt_s",), output_dt, f"it must be at most the kept time run.duration_s - run.spin_up_s ({kept:g} s)")
+        for key, value in (("duration_s", duration), ("spin_up_s", spin_up), ("output_dt_s", output_dt)):
+            if not whole_steps(value, dt):
+                raise fail((key,), value, f"it must be a whole number of steps of run.dt_s ({dt:g} s)")
+        if round(kept / dt) % round(output_dt / dt):
+            raise fail(
+                ("output_dt_s",), output_dt,
+                f"the kept time run.duration_s - run.spin_up_s ({kept:g} s) must be a whole number of output steps",
+            )
+        return self
+
+
+RunFields = fields_model(
+    RunSettings, "RunFields", "The time grid of every trial.", required=True, base=_RunRules,
+    ranges={
+        "duration_s": {**POSITIVE, "description": "Simulated time per trial (s)."},
+        "spin_up_s": {**NON_NEGATIVE, "description": "Discarded start (s); shorter than duration_s."},
+        "dt_s": {**POSITIVE, "description": "RK4 step (s)."},
+        "output_dt_s": {**POSITIVE, "description": "Output sample interval (s), a multiple of dt_s."},
+    },
+)
+
+VARIABLE_LIST = {"type": unique_list(Variable, min_length=1)}
+CriteriaFields = fields_model(
+    EventCriteria, "CriteriaFields",
+    "fowt.analysis.criteria.EventCriteria (each default and its reason: docs/events.md); unset fields keep the library defaults.",
+    docs=field_docs(EventCriteria),
+    ranges={
+        **{name: POSITIVE for name in (
+            "envelope_window_s", "short_max_duration_s", "long_min_duration_s", "wind_drop_window_s",
+            "wind_drop_sigma", "quiet_min_duration_s")},
+        **{name: NON_NEGATIVE for name in (
+            "merge_gap_s", "wind_drop_lookback_s", "wind_drop_response_s", "blade_pitch_tolerance_deg", "wave_context_s")},
+        **{name: FRACTION for name in (
+            "normal_quantile", "anomaly_quantile", "rotor_drop_fraction", "wind_drop_surge_quantile",
+            "surge_quantile", "wave_quantile", "quiet_input_quantile", "quiet_wave_quantile")},
+        "platform_variables": VARIABLE_LIST,
+        "pitch_variables": VARIABLE_LIST,
+        "stats_stride": {"ge": 1},
+    },
+)
+
+VerdictFields = fields_model(
+    VerdictRule, "VerdictFields",
+    "fowt.analysis.criteria.VerdictRule (docs/events.md); unset fields keep the library defaults.",
+    docs=field_docs(VerdictRule),
+    ranges={
+        "variable": {"type": Variable},
+        "envelope_window_s": POSITIVE,
+        "context_s": NON_NEGATIVE,
+        "baseline_quantile": FRACTION,
+        "min_correlation": {"ge": -1, "le": 1},
+        "min_persistence_ratio": NON_NEGATIVE,
+        "keep_fraction": FRACTION,
+        "lose_fraction": FRACTION,
+    },
+)

@@ -1,0 +1,171 @@
+"""The analysis stages: bands, distributions, the steady and K_d-sweep validation runs, extremes, heave-pitch.
+
+Each reads the ensemble (or, for the validation runs, simulates from its settings), calls one
+analysis of :mod:`fowt.analysis`, and writes its store (with provenance) and its figure.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from typing import Any
+
+from fowt.pipeline.stages.common import (
+    json_arg,
+    load_rotor,
+    log,
+    note_figure,
+    physics_attrs,
+    provenance,
+    rotor_attrs,
+    setting,
+    with_cf,
+    write_figure,
+    write_product,
+)
+
+
+def bands(*, ensemble: str, percentiles: Sequence[float], output: str, figure: str | None = None) -> None:
+    """The ``percentiles`` (%) across the ensemble's trials at every time: a store and its figure."""
+    from fowt import store
+    from fowt.analysis.bands import compute_bands
+    from fowt.figures.bands import plot_bands
+
+    trials = store.open_ensemble(ensemble)
+    result = compute_bands(trials, list(percentiles))
+    write_product(result, output, provenance("bands", {"percentiles": percentiles}, trials))
+    if figure:
+        write_figure(plot_bands, result, figure)
+    log(f"bands: percentiles {percentiles} -> {output}")
+
+
+def distributions(*, ensemble: str, bins: int, stride: int, output: str, figure: str | None = None) -> None:
+    """Pooled-state PDFs (every ``stride``-th sample, ``bins`` bins) and per-trial extreme-value PDFs."""
+    from fowt import store
+    from fowt.analysis.distributions import compute_distributions
+    from fowt.figures.distributions import plot_distributions
+
+    trials = store.open_ensemble(ensemble)
+    result = compute_distributions(trials, bins, stride)
+    settings = {"bins": bins, "stride": stride}
+    write_product(result, output, provenance("distributions", settings, trials))
+    if figure:
+        write_figure(plot_distributions, result, figure)
+    log(f"distributions: {settings} -> {output}")
+
+
+def steady(*, spec_json: str, rotor_table: str, output: str, threads: int | None = None, figure: str | None = None) -> None:
+    """Steady runs (constant wind, still water) of the settings ``spec_json``: the states at every wind speed."""
+    from fowt import spec as spec_dicts
+    from fowt.analysis.steady import run_steady
+    from fowt.figures.steady import plot_steady
+
+    spec = json_arg("--spec-json", spec_json)
+    physics = spec_dicts.physics_from_dict(setting(spec, "physics"))
+    run = spec_dicts.run_from_dict(setting(spec, "run"))
+    rotor = load_rotor(rotor_table, spec.get("rotor_table_sha256"))
+    ds = run_steady(rotor, run, physics, duration_s=run.duration_s, window_s=float(setting(spec, "window_s")),
+                    threads=threads)
+    write_product(ds, output, {**provenance("steady", spec), **physics_attrs(physics), **rotor_attrs(spec, rotor_table)})
+    if figure:
+        write_figure(plot_steady, ds, figure)
+    log(f"steady -> {output}")
+
+
+def kd_sweep(*, spec_json: str, rotor_table: str, output: str, threads: int | None = None, figure: str | None = None) -> None:
+    """The rotor-speed spread against the controller's derivative gain K_d (the settings ``spec_json``)."""
+    import numpy as np
+
+    from fowt import spec as spec_dicts
+    from fowt.analysis.kd_sweep import run_kd_sweep
+    from fowt.figures.kd_sweep import plot_kd_sweep
+
+    spec = json_arg("--spec-json", spec_json)
+    physics = spec_dicts.physics_from_dict(setting(spec, "physics"))
+    environment = spec_dicts.environment_from_dict(setting(spec, "environment"))
+    sweep = setting(spec, "kd_sweep")
+    kd_values = np.linspace(float(sweep["kd_min"]), float(sweep["kd_max"]), int(sweep["kd_count"]))
+    seed_root = int(setting(spec, "seed_root"))
+    rotor = load_rotor(rotor_table, spec.get("rotor_table_sha256"))
+    ds = run_kd_sweep(rotor, physics, environment, kd_values, float(sweep["duration_s"]), seed_root, threads=threads)
+    attrs = {**provenance("kd_sweep", spec), **physics_attrs(physics), "seed_root": seed_root,
+             **rotor_attrs(spec, rotor_table)}
+    write_product(ds, output, attrs)
+    if figure:
+        write_figure(plot_kd_sweep, ds, figure)
+    log(f"kd sweep: {kd_values.size} gains, best K_d {ds.attrs.get('best_kd')} -> {output}")
+
+
+def extremes(*, ensemble: str, spec_json: str, output: str, gev: str, cooccurrence: str, figures_dir: str) -> None:
+    """Per-trial extremes (a store), the co-occurrence table, GEV fits with bootstrap intervals (a
+    table) and one figure per fit (``<variable>_<max|min>.png``; a note where no fit is possible)."""
+    from fowt import store
+    from fowt.analysis.extremes import summarize_extremes
+
+    spec = json_arg("--spec-json", spec_json)
+    trials = store.open_ensemble(ensemble)
+    started = time.perf_counter()
+    summary = summarize_extremes(
+        trials,
+        list(setting(spec, "variables")),
+        n_boot=int(setting(spec, "n_boot")),
+        seed=int(setting(spec, "seed")),
+        return_periods=[float(p) for p in setting(spec, "return_periods")],
+        confidence=float(setting(spec, "confidence")),
+    )
+    write_product(with_cf(summary.extremes, {}, "extremes"), output, provenance("extremes", spec, trials))
+    store.write_text_atomic(gev, summary.gev.to_csv(index=False))
+    store.write_text_atomic(cooccurrence, summary.cooccurrence.to_csv(index=False))
+    _write_gev_figures(summary, trials, figures_dir)
+    log(f"extremes: {len(summary.gev)} GEV rows ({len(summary.fits)} fitted), {len(summary.cooccurrence)} "
+        f"co-occurrence rows in {time.perf_counter() - started:.1f} s -> {output}")
+
+
+def _write_gev_figures(summary: Any, trials: Any, figures_dir: str) -> None:
+    """The folder of GEV figures, one per row of the GEV table, written whole (atomically)."""
+    from fowt import store
+    from fowt.figures.events import plot_gev
+
+    with store.atomic_path(figures_dir) as tmp:
+        tmp.mkdir(parents=True)
+        for row in summary.gev.to_dict("records"):
+            variable, kind = row["variable"], row["kind"]
+            path = tmp / f"{variable}_{kind}.png"
+            fit = summary.fits.get((variable, kind))
+            if fit is None:
+                note_figure(path, f"Generalized extreme value fit: {variable} per-trial {kind}ima",
+                            f"No fit: {row.get('note') or 'the sample cannot be fitted'}")
+            else:
+                plot_gev(summary.extremes[f"{variable}_{kind}"].values, fit, str(path), variable=variable,
+                         units=str(trials[variable].attrs.get("units", "")))
+
+
+#: CF attributes the binned scatters and the conditional PDFs lack from the analysis.
+BINNED_CF = {"bin": {"units": "1", "long_name": "bin index"}, "percentile": {"long_name": "percentile within the bin"}}
+PDF_CF = {"percentile": {"long_name": "percentile of the response"}}
+
+
+def heave_pitch(*, ensemble: str, spec_json: str, output: str, swapped: str, pdfs: str, figure: str | None = None) -> None:
+    """Pitch binned by heave (``output``), heave binned by pitch (``swapped``), and the PDFs of each
+    at the other's extremes (``pdfs``), with their figure."""
+    from fowt import store
+    from fowt.analysis.heave_pitch import binned_scatter, conditional_pdfs
+    from fowt.figures.events import plot_heave_pitch
+
+    spec = json_arg("--spec-json", spec_json)
+    trials = store.open_ensemble(ensemble)
+    bins, stride = int(setting(spec, "bins")), int(setting(spec, "stride"))
+    pitch_by_heave = binned_scatter(trials, "heave", "pitch", bins=bins, stride=stride)
+    heave_by_pitch = binned_scatter(trials, "pitch", "heave", bins=bins, stride=stride)
+    conditional = conditional_pdfs(
+        trials, "heave", "pitch", mode=str(setting(spec, "pdf_mode")), tail=float(setting(spec, "tail")),
+        bins=int(setting(spec, "pdf_bins")), stride=stride,
+    )
+    attrs = provenance("heave_pitch", spec, trials)
+    write_product(with_cf(pitch_by_heave, BINNED_CF, "heave_pitch"), output, attrs)
+    write_product(with_cf(heave_by_pitch, BINNED_CF, "pitch_heave"), swapped, {**attrs, "product": "pitch_heave"})
+    write_product(with_cf(conditional, PDF_CF, "heave_pitch_pdfs"), pdfs, {**attrs, "product": "heave_pitch_pdfs"})
+    if figure:
+        plot_heave_pitch([pitch_by_heave, heave_by_pitch], conditional, figure)
+    log(f"heave-pitch: r = {pitch_by_heave.attrs['pearson_r']:.3f} ({pitch_by_heave.attrs['n_samples']} pairs) "
+        f"-> {output}")
