@@ -20,17 +20,12 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from fowt.pipeline import products
+
 CATALOG_RELPATH = Path("catalog") / "catalog.json"
 RUN_ALL = "snakemake -c2"
-#: product id -> (what it is, file in the results folder, Snakemake rule that writes it)
-PRODUCT_INFO: dict[str, tuple[str, str, str]] = {
-    "ensemble": ("the ensemble of trajectories", "ensemble.zarr", "ensemble"),
-    "bands": ("the ensemble's percentile bands", "bands.zarr", "bands"),
-    "distributions": ("the pooled-state and per-trial-extreme distributions", "distributions.zarr", "distributions"),
-    "events": ("the flagged events", "events.csv", "events"),
-    "spectra": ("the events' calm/anomalous spectra", "spectra.zarr", "spectra"),
-    "reruns": ("the events' controlled re-runs", "reruns.zarr", "reruns"),
-}
+#: The products the page shows (what each is, its file and its rule: :mod:`fowt.pipeline.products`).
+SHOWN_PRODUCTS: tuple[str, ...] = ("ensemble", "bands", "distributions", "events", "spectra", "reruns")
 
 
 class DashboardError(Exception):
@@ -54,11 +49,11 @@ class Problem:
 
 def product_problem(product_id: str, reason: str = "not computed yet (not listed in the catalog)") -> Problem:
     """The :class:`Problem` of a product that cannot be shown."""
-    what, file, rule = PRODUCT_INFO.get(product_id, (product_id, product_id, product_id))
+    product = products.get(product_id)
     return Problem(
-        what=f"{what.capitalize()} ({file})",
+        what=f"{product.description} ({product.path})",
         command=f"{RUN_ALL} results/catalog",
-        detail=f"{reason}; Snakemake rule `{rule}`, then `catalog` lists it",
+        detail=f"{reason}; Snakemake rule `{product.rule}`, then `catalog` lists it",
     )
 
 

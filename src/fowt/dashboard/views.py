@@ -24,7 +24,7 @@ import panel as pn
 from bokeh.models import Range1d
 from panel.io.state import set_curdoc
 
-from fowt.dashboard.catalog import PRODUCT_INFO, RUN_ALL, DashboardError
+from fowt.dashboard.catalog import RUN_ALL, SHOWN_PRODUCTS, DashboardError
 from fowt.dashboard.data import EVENT_ADDED_COLUMNS, Results, default_results_dir, open_results, verdict_markdown
 from fowt.dashboard.figures import (
     channel_figure,
@@ -40,6 +40,7 @@ from fowt.dashboard.figures import (
     time_axis_label,
 )
 from fowt.dashboard.state import DashboardState
+from fowt.pipeline import products
 
 log = logging.getLogger(__name__)
 
@@ -320,18 +321,19 @@ class DistributionsView:
 def products_markdown(results: Results) -> str:
     """The catalog's products and their status, as a Markdown table."""
     lines = ["| product | file | status |", "| --- | --- | --- |"]
-    for product_id, (what, file, rule) in PRODUCT_INFO.items():
+    for product_id in SHOWN_PRODUCTS:
         if results.catalog.has(product_id):
             product = results.catalog.product(product_id)
             rel = os.path.relpath(product.path, results.root)
             status = "listed" if product.path.exists() else f"listed but missing: run `{RUN_ALL} results/catalog`"
             lines.append(f"| {product_id} | `{rel}` | {status} |")
         else:
-            lines.append(f"| {product_id} | `{file}` | not computed yet: `{RUN_ALL} results/catalog` (rule `{rule}`) |")
+            product = products.get(product_id)
+            lines.append(f"| {product_id} | `{product.path}` | not computed yet: `{RUN_ALL} results/catalog` (rule `{product.rule}`) |")
     for product_id, product in results.catalog.products.items():
         if product_id == "heave_pitch":
             lines.append(f"| heave_pitch | `{os.path.relpath(product.path, results.root)}` | listed (Distributions tab) |")
-        elif product_id not in PRODUCT_INFO:
+        elif product_id not in SHOWN_PRODUCTS:
             lines.append(f"| {product_id} | `{os.path.relpath(product.path, results.root)}` | listed (not shown) |")
     if not results.catalog.has("heave_pitch"):
         lines.append("| heave_pitch | — | computed from the ensemble when the Distributions tab is first opened |")
