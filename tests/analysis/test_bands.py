@@ -7,7 +7,7 @@ import pytest
 import xarray as xr
 from scipy import stats
 
-from fowt.analysis import bands
+from fowt.analysis import bands, blocks
 from fowt.errors import FowtInputError
 from fowt.figures import bands as bands_figures
 
@@ -96,7 +96,7 @@ def test_chunked_equals_in_memory_exactly(tmp_path):
     store = tmp_path / "ensemble.zarr"
     ds.chunk({"trial": 16, "time": 64}).to_zarr(store, mode="w", consolidated=False)
     lazy = xr.open_zarr(store, chunks=None, consolidated=False)
-    assert bands.chunk_hint(lazy["surge"], "time") == 64
+    assert blocks.chunk_hint(lazy["surge"], "time") == 64
     xr.testing.assert_identical(bands.compute_bands(lazy, PCTS, max_block_bytes=40 * 8 * 100), reference)
 
 

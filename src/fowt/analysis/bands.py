@@ -33,18 +33,26 @@ about three times the block (the float64 block, NumPy's partition copy, the read
 from __future__ import annotations
 
 import warnings
-from typing import Any, Iterator, Sequence
+from typing import Any, Sequence
 
 import numpy as np
 import xarray as xr
 
+from fowt.analysis.blocks import (
+    DEFAULT_BLOCK_BYTES,
+    TIME_DIM,
+    TRIAL_DIM,
+    block_length,
+    chunk_hint,
+    ensemble_variables,
+    iter_blocks,
+    read_block,
+    time_variable,
+)
 from fowt.errors import FowtInputError
 from fowt.variables import ordered_variables
 
 DEFAULT_PERCENTILES: tuple[float, ...] = (1.0, 5.0, 12.5, 37.5, 50.0, 62.5, 87.5, 95.0, 99.0)
-DEFAULT_BLOCK_BYTES: int = 256 * 2**20
-TRIAL_DIM = "trial"
-TIME_DIM = "time"
 LAYOUT = "v(percentile, time) percentiles across trials; v_min(time), v_max(time) envelopes"
 
 
@@ -53,82 +61,16 @@ LAYOUT = "v(percentile, time) percentiles across trials; v_min(time), v_max(time
 # ----------------------------------------------------------------------------------------------
 
 
-def ensemble_variables(ensemble: xr.Dataset, variables: Sequence[str] | None = None) -> list[str]:
-    """The data variables with both a ``trial`` and a ``time`` dim, in the paper's panel order.
-
-    ``variables`` selects (and orders) a subset; a name that is missing or lacks the dims is an
-    input error.
-    """
-    for dim in (TRIAL_DIM, TIME_DIM):
-        if dim not in ensemble.dims:
-            raise FowtInputError(f"ensemble: has no {dim!r} dimension (dims: {', '.join(map(str, ensemble.dims))})")
-    eligible = [
-        str(name)
-        for name, da in ensemble.data_vars.items()
-        if set(da.dims) == {TRIAL_DIM, TIME_DIM} and np.issubdtype(da.dtype, np.number)
-    ]
-    if variables is None:
-        names = ordered_variables(eligible)
-    else:
-        names = list(dict.fromkeys(variables))
-        for name in names:
-            if name not in eligible:
-                raise FowtInputError(
-                    f"variable: {name!r} is not a numeric (trial, time) variable of the ensemble; "
-                    f"available: {', '.join(ordered_variables(eligible)) or 'none'}"
-                )
-    if not names:
-        raise FowtInputError("ensemble: no numeric variable with dims (trial, time)")
-    if ensemble.sizes[TRIAL_DIM] < 1 or ensemble.sizes[TIME_DIM] < 1:
-        raise FowtInputError("ensemble: it is empty (no trials or no time samples)")
-    return names
 
 
-def chunk_hint(da: xr.DataArray, dim: str) -> int | None:
-    """The storage chunk length of ``da`` along ``dim`` (dask chunks or the on-disk encoding)."""
-    if da.chunks is not None:
-        sizes = da.chunksizes.get(dim)
-        if sizes:
-            return int(sizes[0])
-    preferred = da.encoding.get("preferred_chunks") or {}
-    if dim in preferred:
-        return int(preferred[dim])
-    chunks = da.encoding.get("chunks")
-    if chunks is not None and len(chunks) == da.ndim:
-        return int(chunks[da.dims.index(dim)])
-    return None
 
 
-def block_length(n_along: int, n_across: int, max_block_bytes: int, hint: int | None = None) -> int:
-    """How many samples along a dim fit in a float64 block of ``n_across`` × length bytes.
-
-    The length is rounded down to a multiple of the storage chunk ``hint`` when at least one
-    chunk fits, and is at least 1.
-    """
-    if isinstance(max_block_bytes, bool) or not isinstance(max_block_bytes, (int, np.integer)) or max_block_bytes < 1:
-        raise FowtInputError(f"max_block_bytes: {max_block_bytes!r} is not allowed; use a positive integer")
-    length = max(1, int(max_block_bytes) // (8 * max(1, n_across)))
-    if hint and hint < length:
-        length = (length // hint) * hint
-    return min(length, n_along)
 
 
-def iter_blocks(n: int, length: int) -> Iterator[slice]:
-    """Consecutive slices of at most ``length`` covering ``range(n)``."""
-    for start in range(0, n, length):
-        yield slice(start, min(n, start + length))
 
 
-def read_block(da: xr.DataArray, **indexers: slice) -> np.ndarray:
-    """The float64 values of ``da[indexers]``, dims ordered (trial, time); loads only that block."""
-    block = da.transpose(TRIAL_DIM, TIME_DIM).isel(indexers)
-    return np.asarray(block.values, dtype=np.float64)
 
 
-def time_variable(ensemble: xr.Dataset) -> xr.Variable:
-    """The ensemble's time coordinate (values and attrs) as an in-memory variable."""
-    time = ensemble[TIME_DIM]
-    return xr.Variable(TIME_DIM, np.asarray(time.values), attrs=dict(time.attrs))
 
 
 def _check_percentiles(percentiles: Sequence[float]) -> np.ndarray:

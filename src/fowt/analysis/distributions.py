@@ -48,7 +48,7 @@ import numpy as np
 import xarray as xr
 from scipy import stats
 
-from fowt.analysis.bands import (
+from fowt.analysis.blocks import (
     DEFAULT_BLOCK_BYTES,
     TIME_DIM,
     TRIAL_DIM,

@@ -77,7 +77,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from fowt.analysis.bands import (
+from fowt.analysis.blocks import (
     DEFAULT_BLOCK_BYTES,
     TIME_DIM,
     TRIAL_DIM,

@@ -63,7 +63,7 @@ import xarray as xr
 from scipy import stats
 
 from fowt.analysis import defaults
-from fowt.analysis.bands import (
+from fowt.analysis.blocks import (
     DEFAULT_BLOCK_BYTES,
     TIME_DIM,
     TRIAL_DIM,

@@ -7,7 +7,8 @@ from typing import Any, Sequence
 import numpy as np
 import xarray as xr
 
-from fowt.analysis.bands import TIME_DIM, TRIAL_DIM, band_variables
+from fowt.analysis.bands import band_variables
+from fowt.analysis.blocks import TIME_DIM, TRIAL_DIM
 from fowt.errors import FowtInputError
 from fowt.figures import style as plotting
 
