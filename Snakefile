@@ -34,34 +34,34 @@ for _key in workflow.config_settings.config:
 config.update(fowt.pipeline.config.merge_config(yaml.safe_load(DEFAULT_CONFIG.read_text(encoding="utf-8")), config))
 
 # Validate every field (the study model fowt.pipeline.study: keys, types, ranges and the rules
-# relating them; config.schema.yaml is generated from it) before any job is planned:
-# one line naming the field and what is allowed, exit status 2, nothing in results/ touched.
+# relating them; config.schema.yaml is generated from it), and every declared study's, before any
+# job is planned: one line naming the field and what is allowed, exit status 2, nothing in
+# results/ touched.
 SCHEMA = fowt.pipeline.config.default_schema_path()
 try:
-    STUDY = fowt.pipeline.config.validate_config(config, yaml.safe_load(SCHEMA.read_text(encoding="utf-8")))
+    CONFIG, STUDIES = fowt.pipeline.config.study_configs(config, yaml.safe_load(SCHEMA.read_text(encoding="utf-8")))
 except FowtInputError as exc:
     print(f"fowt: error: {' '.join(str(exc).split())}", file=sys.stderr)
     sys.exit(2)
-for warning in STUDY.warnings():
-    print(f"fowt: warning: {warning}", file=sys.stderr)
+for _name, _study in STUDIES.items():
+    for warning in _study.warnings():
+        print(f"fowt: warning: {f'studies.{_name}: ' if _name else ''}{warning}", file=sys.stderr)
 
+from fowt.pipeline import layout
 
-include: "workflow/rules/common.smk"
-include: "workflow/rules/seeds.smk"
-include: "workflow/rules/simulate.smk"
-include: "workflow/rules/ensemble.smk"
-include: "workflow/rules/bands.smk"
-include: "workflow/rules/distributions.smk"
-include: "workflow/rules/steady.smk"
-include: "workflow/rules/kd_sweep.smk"
-include: "workflow/rules/extremes.smk"
-include: "workflow/rules/heave_pitch.smk"
-include: "workflow/rules/loads.smk"
-include: "workflow/rules/events.smk"
-include: "workflow/rules/spectra.smk"
-include: "workflow/rules/reruns.smk"
-include: "workflow/rules/attribution.smk"
-include: "workflow/rules/catalog.smk"
+# One module per study (workflow/study.smk): the config's own study alone in results/ (rules
+# named as in the stage files), or each declared study in results/<name>/ (rules <name>_*).
+for study_name, study in STUDIES.items():
+    study_module = study_name or "study"
+    study_rules = f"{study_name}_" if study_name else ""
+    module:
+        name: study_module
+        snakefile: "workflow/study.smk"
+        config: {"study": study, **layout.study_folders(study_name)}
+    use rule * from study_module as study_rules*
+
+if CONFIG.studies:
+    include: "workflow/rules/comparison.smk"
 
 
 # `snakemake --report results/report.html` (after a run): one HTML file with every figure and
@@ -69,10 +69,9 @@ include: "workflow/rules/catalog.smk"
 report: "workflow/report/workflow.rst"
 
 
-localrules: all, simulation_spec, rotor_table, seeds, catalog, spectra, reruns
-
-
 rule all:
     input:
-        STUDY_PRODUCTS,
+        [layout.study_products(name, study, CONFIG) for name, study in STUDIES.items()],
+        layout.comparison_products(STUDIES, CONFIG),
     default_target: True
+    localrule: True

@@ -3,6 +3,7 @@
 
 
 rule catalog:
+    localrule: True
     input:
         CATALOGUED,
     output:

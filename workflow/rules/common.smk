@@ -21,9 +21,11 @@ from fowt.pipeline import products
 
 from snakemake_interface_executor_plugins.settings import DeploymentMethod
 
-RESULTS = "results"
-LOGS = "logs"
-BENCH = "logs/benchmarks"
+# This study's settings and folders (workflow/study.smk: the module's config).
+STUDY = config["study"]
+RESULTS = config["results"]
+LOGS = config["logs"]
+BENCH = f"{LOGS}/benchmarks"
 ENV = "../../envs/fowt.yaml"
 REPORT = "../report"  # captions of `snakemake --report`, relative to this folder
 

@@ -35,6 +35,7 @@ rule event_reruns:
 
 
 rule reruns:
+    localrule: True
     input:
         events=result("events"),
         criteria=result("event_criteria"),

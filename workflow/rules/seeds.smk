@@ -4,6 +4,7 @@
 
 
 rule seeds:
+    localrule: True
     output:
         SEEDS,
     params:

@@ -9,6 +9,7 @@
 
 
 rule rotor_table:
+    localrule: True
     output:
         ROTOR_COPY,
     params:
@@ -25,6 +26,7 @@ rule rotor_table:
 
 
 rule simulation_spec:
+    localrule: True
     output:
         SIM_SPEC,
     params:

@@ -27,6 +27,7 @@ rule event_spectra:
 
 
 rule spectra:
+    localrule: True
     input:
         events=result("events"),
         criteria=result("event_criteria"),

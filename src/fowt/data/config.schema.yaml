@@ -641,3 +641,83 @@ properties:
             items:
               type: number
               exclusiveMinimum: 1
+  studies:
+    description: 'Several studies in one workflow (docs/studies.md): name -> what differs from the settings above
+      (preset, physics_overrides, environment, rotor_table). Each study gets results/<name>/ and the same seeds
+      for trial i. Empty: the one study of this config, in results/.'
+    type: object
+    additionalProperties:
+      description: 'One named study: what differs from the config''s own settings. ``physics_overrides`` and ``environment``
+        are merged key by key over the config''s; ``preset`` and ``rotor_table`` replace them.'
+      type: object
+      additionalProperties: false
+      properties:
+        description:
+          description: One line shown in the comparison and the dashboard.
+          type: string
+          default: ''
+          maxLength: 200
+        preset:
+          description: 'Physics preset of this study (default: the config''s preset).'
+          default: null
+          anyOf:
+          - type: string
+            enum: [paper, corrected]
+          - type: 'null'
+        physics_overrides:
+          description: Physics settings on top of the preset, merged over the config's physics_overrides.
+          type: object
+          additionalProperties: true
+        environment:
+          description: Environment settings merged over the config's environment.
+          type: object
+          additionalProperties: true
+        rotor_table:
+          description: 'Rotor table of this study (default: the config''s).'
+          type: [string, 'null']
+          default: null
+  comparison:
+    description: How the studies of a multi-study config are compared (fowt.analysis.compare, docs/comparison.md).
+    type: object
+    additionalProperties: false
+    properties:
+      baseline:
+        description: 'The study every other one is compared with (default: the first of studies).'
+        type: [string, 'null']
+        default: null
+      findings:
+        description: Groups of findings compared; only their products are made for the comparison.
+        type: array
+        default: [bands, extremes, heave_pitch, events, attribution]
+        uniqueItems: true
+        items:
+          type: string
+          enum: [bands, extremes, heave_pitch, events, attribution]
+      study_products:
+        description: Make every study's full set of products (true) or only what the comparison reads (false).
+        type: boolean
+        default: true
+      n_boot:
+        description: Paired bootstrap resamples of the trials (0 = no intervals).
+        type: integer
+        default: 200
+        minimum: 0
+        maximum: 100000
+      confidence:
+        description: Level of the paired intervals.
+        type: number
+        default: 0.95
+        exclusiveMinimum: 0
+        exclusiveMaximum: 1
+      tolerance:
+        description: A finding survives when its relative change is within this (or its interval holds 0).
+        type: number
+        default: 0.1
+        minimum: 0
+        exclusiveMaximum: 10
+      seed:
+        description: Seed of the bootstrap resampling.
+        type: integer
+        default: 0
+        minimum: 0
+        maximum: 9223372036854775807

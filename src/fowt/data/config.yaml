@@ -118,3 +118,18 @@ analysis:
     bins: 40                            # histogram of the per-trial DELs
     n_boot: 200                         # bootstrap refits of their GEV fit
     return_periods: [10, 100, 1000, 10000]   # "once in N trials" return levels
+
+# Several studies in one workflow (docs/studies.md): name -> what differs from the settings above
+# (preset, physics_overrides, environment, rotor_table; the trials, seeds, time grid and analyses
+# are shared, so trial i of every study draws the same wind and waves). Each study gets
+# results/<name>/; the comparison goes to results/comparison/. Empty: the one study of this file,
+# in results/. config/compare.yaml runs the paper and corrected presets side by side.
+studies: {}
+comparison:                   # each study against the baseline (docs/comparison.md)
+  baseline: null              # default: the first study
+  findings: [bands, extremes, heave_pitch, events, attribution]
+  study_products: true        # every study's full set of products, or (false) only what the comparison reads
+  n_boot: 200                 # paired bootstrap resamples of the trials
+  confidence: 0.95
+  tolerance: 0.1              # a finding survives a change within 10 % (or an interval holding 0)
+  seed: 0

@@ -56,7 +56,7 @@ __all__ = [
     "AnalysisSettings", "BandsSettings", "DistributionSettings", "EventsSettings", "ExtremesSettings",
     "HeavePitchSettings", "KdSweepSettings", "RerunsSettings", "SpectraSettings", "SteadySettings", "StudyConfig",
     "block_ranges", "canonical_json", "config_hash", "config_schema", "default_config_path", "default_schema_path",
-    "describe", "field_name", "format_error", "format_validation_error", "merge_config", "validate_config",
+    "describe", "field_name", "format_error", "format_validation_error", "merge_config", "study_configs", "validate_config",
 ]
 
 
@@ -90,6 +90,35 @@ def validate_config(
         return StudyConfig.model_validate(to_plain(config), context={"base_dir": base})
     except ValidationError as exc:
         raise FowtInputError(format_validation_error(exc)) from None
+
+
+def study_configs(
+    config: Mapping[str, Any],
+    schema: Mapping[str, Any] | None = None,
+    *,
+    base_dir: str | os.PathLike | None = None,
+) -> tuple[StudyConfig, dict[str, StudyConfig]]:
+    """The config and its studies: ``(config, {name: study})``.
+
+    Without ``studies`` the config is its own one study, named ``""`` (its results in ``results/``).
+    Each declared study is the config with the study's keys merged over it (``physics_overrides``
+    and ``environment`` key by key) and no ``studies`` of its own, validated as a config; its
+    errors name the study (``config: studies.corrected: physics_overrides.x: ...``).
+    """
+    base = validate_config(config, schema, base_dir=base_dir)
+    if not base.studies:
+        return base, {"": base}
+    shared = {key: value for key, value in config.items() if key not in ("studies", "comparison")}
+    studies = {}
+    for name, variant in base.studies.items():
+        merged = merge_config(shared, to_plain(variant.given()))
+        if "preset" in variant.given() and "physics_overrides" not in variant.given():
+            merged["physics_overrides"] = dict(config.get("physics_overrides") or {})
+        try:
+            studies[name] = validate_config(merged, base_dir=base_dir)
+        except FowtInputError as exc:
+            raise FowtInputError(str(exc).replace("config: ", f"config: studies.{name}: ", 1)) from None
+    return base, studies
 
 
 def _rule(error: Mapping[str, Any]) -> RuleError | None:

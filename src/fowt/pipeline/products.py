@@ -10,7 +10,9 @@ holds a product (:func:`path`, :func:`location`) or which product a file is (:fu
 Scopes: a ``study`` product is one file or folder per study (``rule all`` asks for each of
 them, and the catalog waits for all but itself); an ``input`` product is a content-addressed
 copy of a study input; ``block`` and ``event`` products exist once per simulation block or per
-flagged event (an event folder is named by its ``event_id``: category, trial and window).
+flagged event (an event folder is named by its ``event_id``: category, trial and window); a
+``comparison`` product exists once per multi-study run, beside the studies' folders
+(:mod:`fowt.pipeline.layout`).
 
 Catalog: a product whose ``asset`` is ``"data"`` is an item of the catalog (the item's id is its
 name); a product with ``item`` set is one more asset of that item (a folder gives one asset per
@@ -48,6 +50,8 @@ STUDY = "study"
 INPUT = "input"
 BLOCK = "block"
 EVENT = "event"
+#: Products of a multi-study run, beside its studies' folders (paths relative to the top ``results/``).
+COMPARISON = "comparison"
 
 #: The attribute in which a store lists the per-event files it gathered, for its catalog item
 #: (JSON: a list of {key, href, media_type, roles, title}, hrefs relative to ``results/``).
@@ -210,6 +214,17 @@ PRODUCTS: tuple[Product, ...] = (
     # -- the catalog of all of them ----------------------------------------------------------------------
     Product("catalog", "catalog", FOLDER, "STAC catalog: catalog.json and one item per product", "catalog",
             media=MEDIA_TYPES[JSON], files="**/*.json"),
+    # -- several studies: the manifest and the comparison (beside the studies' folders) ------------------
+    Product("studies", "studies.json", JSON, "The studies of the run: name, folder, description, simulation hash, "
+            "baseline", "studies", scope=COMPARISON),
+    Product("comparison_table", "comparison/findings.csv", CSV, "Each finding in each study against the baseline: "
+            "values, paired difference and interval, survives / changes / reverses", "comparison", scope=COMPARISON),
+    Product("comparison_summary", "comparison/summary.md", FILE, "The findings in plain language, one line each",
+            "comparison", scope=COMPARISON, media="text/markdown"),
+    Product("comparison_figure", "comparison/findings.png", PNG, "Relative change of each finding with its paired "
+            "interval, by verdict", "comparison", scope=COMPARISON),
+    Product("comparison_bands_figure", "comparison/bands.png", PNG, "The studies' ensemble bands overlaid",
+            "comparison", scope=COMPARISON),
 )
 
 _BY_NAME: dict[str, Product] = {product.name: product for product in PRODUCTS}
@@ -250,7 +265,8 @@ def location(results: str | os.PathLike, name: str, **values: Any) -> str:
 
 
 def of_scope(scope: str) -> tuple[Product, ...]:
-    """The products of one scope (:data:`STUDY`, :data:`INPUT`, :data:`BLOCK`, :data:`EVENT`), in order."""
+    """The products of one scope (:data:`STUDY`, :data:`INPUT`, :data:`BLOCK`, :data:`EVENT`,
+    :data:`COMPARISON`), in order."""
     return tuple(product for product in PRODUCTS if product.scope == scope)
 
 

@@ -154,7 +154,12 @@ def subschema(schema: Mapping[str, Any], path: Sequence[Any]) -> Mapping[str, An
     node: Mapping[str, Any] = schema
     for part in path:
         node = _structure(node)
-        node = node.get("items", {}) if isinstance(part, int) else node.get("properties", {}).get(part, {})
+        if isinstance(part, int):
+            node = node.get("items", {})
+        elif part in node.get("properties", {}):
+            node = node["properties"][part]
+        else:  # a mapping of named entries (the studies)
+            node = node.get("additionalProperties") if isinstance(node.get("additionalProperties"), Mapping) else {}
     return node
 
 

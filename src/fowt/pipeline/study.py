@@ -21,6 +21,7 @@ the environment, the time grid, the seed root, the wave-phase method and the rot
 from __future__ import annotations
 
 import dataclasses
+import re
 from collections.abc import Mapping
 from typing import Annotated, Any, Literal
 
@@ -271,6 +272,63 @@ class AnalysisSettings(Section):
 ANALYSIS_KEYS = tuple(AnalysisSettings.model_fields)
 
 # ----------------------------------------------------------------------------------------------
+# Several studies in one workflow
+# ----------------------------------------------------------------------------------------------
+
+#: A study's name: its folder under results/ and logs/, and the prefix of its rules.
+STUDY_NAME_PATTERN = r"^[a-z][a-z0-9_]{0,39}$"
+#: Names a study cannot take: the comparison's folder beside the studies' folders.
+RESERVED_STUDY_NAMES: tuple[str, ...] = ("comparison",)
+#: What a study can change; everything else (trials, seeds, time grid, analyses) is shared, so
+#: that trial i of every study draws the same wind and wave streams and differences are paired.
+STUDY_VARIANT_KEYS: tuple[str, ...] = ("preset", "physics_overrides", "environment", "rotor_table")
+#: The groups of findings a comparison can cover (fowt.analysis.compare).
+COMPARISON_GROUPS: tuple[str, ...] = ("bands", "extremes", "heave_pitch", "events", "attribution")
+
+
+class StudyVariant(Section):
+    """One named study: what differs from the config's own settings. ``physics_overrides`` and
+    ``environment`` are merged key by key over the config's; ``preset`` and ``rotor_table`` replace them."""
+
+    description: str = Field("", max_length=200, description="One line shown in the comparison and the dashboard.")
+    preset: Literal[tuple(PRESETS)] | None = Field(  # type: ignore[valid-type]
+        None, description="Physics preset of this study (default: the config's preset).")
+    physics_overrides: Mapping[str, Any] = Field(
+        default_factory=dict, description="Physics settings on top of the preset, merged over the config's physics_overrides.")
+    environment: Mapping[str, Any] = Field(
+        default_factory=dict, description="Environment settings merged over the config's environment.")
+    rotor_table: str | None = Field(None, description="Rotor table of this study (default: the config's).")
+
+    def given(self) -> dict[str, Any]:
+        """The keys this study sets, as config values (merged over the config by fowt.pipeline.config)."""
+        return {key: getattr(self, key) for key in STUDY_VARIANT_KEYS if key in self.model_fields_set}
+
+
+class ComparisonSettings(Section):
+    """How the studies of a multi-study config are compared (fowt.analysis.compare, docs/comparison.md)."""
+
+    baseline: str | None = Field(
+        None, description="The study every other one is compared with (default: the first of studies).")
+    findings: unique_list(Literal[COMPARISON_GROUPS]) = Field(  # type: ignore[valid-type]
+        COMPARISON_GROUPS, description="Groups of findings compared; only their products are made for the comparison.")
+    study_products: bool = Field(
+        True, description="Make every study's full set of products (true) or only what the comparison reads (false).")
+    n_boot: Integer = Field(200, ge=0, le=100_000, description="Paired bootstrap resamples of the trials (0 = no intervals).")
+    confidence: Number = Field(defaults.CONFIDENCE, gt=0, lt=1, description="Level of the paired intervals.")
+    tolerance: Number = Field(
+        0.1, ge=0, lt=10, description="A finding survives when its relative change is within this (or its interval holds 0).")
+    seed: Integer = Field(defaults.BOOTSTRAP_SEED, ge=0, le=2**63 - 1, description="Seed of the bootstrap resampling.")
+
+
+def _study_names(studies: Mapping[str, StudyVariant]) -> Mapping[str, StudyVariant]:
+    for name in studies:
+        if not re.match(STUDY_NAME_PATTERN, name) or name in RESERVED_STUDY_NAMES:
+            raise fail((name,), name, "use a name of 1-40 lower-case letters, digits and underscores, starting "
+                       f"with a letter (not {', '.join(RESERVED_STUDY_NAMES)})")
+    return studies
+
+
+# ----------------------------------------------------------------------------------------------
 # The study
 # ----------------------------------------------------------------------------------------------
 
@@ -304,6 +362,12 @@ class StudyConfig(Section):
     threads: Integer = Field(
         1, ge=1, le=1024, description="Numba threads per simulation job (Snakemake runs cores/threads jobs at once).")
     analysis: AnalysisSettings
+    studies: Annotated[Mapping[str, StudyVariant], AfterValidator(_study_names)] = Field(
+        default_factory=dict,
+        description="Several studies in one workflow (docs/studies.md): name -> what differs from the settings above "
+        f"({', '.join(STUDY_VARIANT_KEYS)}). Each study gets results/<name>/ and the same seeds for trial i. "
+        "Empty: the one study of this config, in results/.")
+    comparison: ComparisonSettings = Field(default_factory=ComparisonSettings)
 
     _physics_requested: Physics = PrivateAttr()
     _physics: Physics = PrivateAttr()
@@ -324,6 +388,10 @@ class StudyConfig(Section):
         except (OSError, UnicodeDecodeError) as exc:
             raise fail(("rotor_table",), self.rotor.label, f"the file cannot be read as a rotor table ({exc})") from None
         self._physics = effective_physics(self._physics_requested, table_is_fine)
+        baseline = self.comparison.baseline
+        if baseline is not None and baseline not in self.studies:
+            raise fail(("comparison", "baseline"), baseline,
+                       f"use one of the studies ({', '.join(self.studies) or 'none declared'})")
         for name in ANALYSIS_KEYS:
             try:
                 getattr(self.analysis, name).check_run(self.run)

@@ -1,0 +1,15 @@
+# fowt: the paper's study under its own physics and under the corrected physics, side by side.
+#   snakemake -c2 --configfile config/compare.yaml
+# Merged on top of config/config.yaml: both studies run its 10,000 trials on the same seeds, so
+# trial i has the same wind and waves in both and every difference is paired (docs/studies.md).
+# Results: results/paper/, results/corrected/ (complete results folders), results/studies.json
+# and results/comparison/ (findings.csv, summary.md, figures). To add a variant, such as the paper's
+# model with one switch flipped, see docs/studies.md.
+studies:
+  paper:
+    description: the authors' model, quirk for quirk (MODEL.md section 11)
+  corrected:
+    description: every documented slip fixed (docs/physics.md)
+    preset: corrected
+comparison:
+  baseline: paper

@@ -1,0 +1,73 @@
+"""Where each study of a run keeps its products and logs, and what ``rule all`` asks for.
+
+A config without ``studies`` is one study: its products in ``results/``, its logs in ``logs/``.
+A config with ``studies`` gives each study ``results/<name>/`` and ``logs/<name>/`` (a complete
+results folder each, as a one-study run would have made), and puts the manifest
+(``results/studies.json``) and the comparison (``results/comparison/``) beside them. Paths inside
+a study's folder come from the products registry (:mod:`fowt.pipeline.products`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from fowt.pipeline import products
+from fowt.pipeline.study import StudyConfig
+
+RESULTS = "results"
+LOGS = "logs"
+
+
+def study_folders(name: str) -> dict[str, str]:
+    """``{"results": ..., "logs": ...}`` of study ``name`` (``""``: the config's own one study)."""
+    if not name:
+        return {"results": RESULTS, "logs": LOGS}
+    return {"results": f"{RESULTS}/{name}", "logs": f"{LOGS}/{name}"}
+
+
+def study_result(name: str, study: StudyConfig, product: str, **fields: object) -> str:
+    """Product ``product`` of study ``name`` (fields not given stay ``{wildcards}``)."""
+    relative = products.pattern(product, simulation_hash=study.simulation_hash, **fields)
+    return f"{study_folders(name)['results']}/{relative}"
+
+
+def study_products(name: str, study: StudyConfig, config: StudyConfig) -> list[str]:
+    """What ``rule all`` asks of one study: all its products, unless the config's comparison asks
+    only for what it reads (``comparison.study_products: false``)."""
+    if name and not config.comparison.study_products:
+        return []
+    return [study_result(name, study, product.name) for product in products.of_scope(products.STUDY)]
+
+
+def comparison_result(product: str) -> str:
+    return f"{RESULTS}/{products.path(product)}"
+
+
+def baseline(studies: Mapping[str, StudyConfig], config: StudyConfig) -> str:
+    """The study the others are compared with: ``comparison.baseline``, or the first study."""
+    return config.comparison.baseline or next(iter(studies))
+
+
+def comparison_products(studies: Mapping[str, StudyConfig], config: StudyConfig) -> list[str]:
+    """The manifest of a multi-study run and, with two studies or more, the comparison."""
+    if not config.studies:
+        return []
+    names = ["studies"] + ([p.name for p in products.of_scope(products.COMPARISON) if p.name != "studies"]
+                           if len(studies) > 1 else [])
+    return [comparison_result(name) for name in names]
+
+
+#: The products each group of findings reads from every study (fowt.analysis.compare).
+COMPARISON_INPUTS: dict[str, tuple[str, ...]] = {
+    "bands": ("ensemble", "bands"),
+    "extremes": ("extremes",),
+    "heave_pitch": ("ensemble",),
+    "events": ("events",),
+    "attribution": ("verdicts", "attribution"),
+}
+
+
+def comparison_inputs(name: str, study: StudyConfig, config: StudyConfig) -> list[str]:
+    """The products of study ``name`` that the comparison reads, for the groups it compares."""
+    wanted = dict.fromkeys(product for group in config.comparison.findings for product in COMPARISON_INPUTS[group])
+    return [study_result(name, study, product) for product in wanted]

@@ -1,0 +1,58 @@
+# Several studies (config `studies`, docs/studies.md): the manifest results/studies.json, and the
+# comparison of every study with the baseline in results/comparison/ (fowt.analysis.compare): each
+# finding's values, the paired difference over the same trials with its interval, and whether it
+# survives, changes or reverses. Included by the Snakefile, beside the studies' modules.
+
+from fowt.pipeline import layout as _layout
+
+BASELINE = _layout.baseline(STUDIES, CONFIG)
+
+
+rule studies:
+    output:
+        _layout.comparison_result("studies"),
+    params:
+        manifest=fowt.pipeline.config.canonical_json(
+            {
+                "baseline": BASELINE,
+                "studies": [
+                    {
+                        "name": name,
+                        "path": name,
+                        "description": CONFIG.studies[name].description,
+                        "preset": study.physics.name,
+                        "simulation_hash": study.simulation_hash,
+                    }
+                    for name, study in STUDIES.items()
+                ],
+            }
+        ),
+    log:
+        "logs/studies.log",
+    localrule: True
+    shell:
+        "fowt write-json --json {params.manifest:q} --output {output} > {log} 2>&1"
+
+
+rule comparison:
+    input:
+        [_layout.comparison_inputs(name, study, CONFIG) for name, study in STUDIES.items()],
+        manifest=_layout.comparison_result("studies"),
+    output:
+        table=report(_layout.comparison_result("comparison_table"), caption="../report/comparison.rst", category="Comparison"),
+        summary=_layout.comparison_result("comparison_summary"),
+        figure=report(_layout.comparison_result("comparison_figure"), caption="../report/comparison.rst", category="Comparison"),
+        bands=report(_layout.comparison_result("comparison_bands_figure"), caption="../report/comparison.rst", category="Comparison"),
+    params:
+        studies=" ".join(f"{name}={_layout.study_folders(name)['results']}" for name in STUDIES),
+        spec=fowt.pipeline.config.canonical_json(CONFIG.comparison.model_dump()),
+    log:
+        "logs/comparison.log",
+    benchmark:
+        "logs/benchmarks/comparison.tsv"
+    resources:
+        mem_mb=4000,
+    shell:
+        "fowt compare-studies --studies {params.studies} --baseline {BASELINE} --spec-json {params.spec:q}"
+        " --table {output.table} --summary {output.summary} --figure {output.figure} --bands-figure {output.bands}"
+        " > {log} 2>&1"
