@@ -14,6 +14,7 @@ fowt.pipeline.stages`` runs them without the console script. Bad input prints on
 - :mod:`.loads`: ``loads`` (damage-equivalent loads);
 - :mod:`.events`: event ids, ``events`` (the checkpoint), ``event-figures``, ``event-spectra``, ``event-reruns``;
 - :mod:`.gather`: ``spectra-store``, ``reruns-store`` (the stores over all events);
+- :mod:`.comparison`: ``compare-studies`` (several studies against a baseline);
 - :mod:`.catalog`: ``catalog``;
 - :mod:`.commands`: the table of stages and the parsers made from it.
 

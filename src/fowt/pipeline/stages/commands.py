@@ -15,7 +15,17 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from fowt.pipeline.stages import analyses, attribution, catalog, check_config, events, gather, loads, simulation
+from fowt.pipeline.stages import (
+    analyses,
+    attribution,
+    catalog,
+    check_config,
+    comparison,
+    events,
+    gather,
+    loads,
+    simulation,
+)
 from fowt.pipeline.stages.common import PROG, run_reporting_errors
 
 
@@ -136,6 +146,16 @@ STAGES: tuple[Stage, ...] = (
         arg("--spec-json", help="channels, wohler_exponent, reference_cycles, bins, n_boot, return_periods"),
         arg("--output", help="the per-trial DELs (.zarr)"),
         arg("--table", help="GEV fits and return levels of the DELs (.csv)"),
+    )),
+    Stage("compare-studies", comparison.compare_studies,
+          "Compare each study of a multi-study run with the baseline on the same trials.", (
+        arg("--studies", nargs="+", metavar="NAME=FOLDER", help="each study's results folder"),
+        arg("--baseline", help="the study the others are compared with"),
+        arg("--spec-json", help="findings, n_boot, confidence, tolerance, seed"),
+        arg("--table", help="the findings table (.csv)"),
+        arg("--summary", help="the findings in plain language (.md)"),
+        arg("--figure", help="relative changes with their intervals (.png)"),
+        arg("--bands-figure", help="the studies' bands overlaid (.png)"),
     )),
     Stage("events", events.events, "Flag and classify events (at most top_k per category): the events table.", (
         arg("--ensemble"),
