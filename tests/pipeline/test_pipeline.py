@@ -214,14 +214,18 @@ def test_every_rule_has_log_benchmark_and_calls_fowt():
     text = "\n".join(p.read_text() for p in sorted((REPO / "workflow" / "rules").glob("*.smk")))
     bodies = re.split(r"^(?:rule|checkpoint) (\w+):\n", text, flags=re.MULTILINE)[1:]
     rules = dict(zip(bodies[::2], bodies[1::2]))
-    assert set(rules) == ALL_RULES
+    assert set(rules) == ALL_RULES | {"studies", "comparison"}
     for name, body in rules.items():
         assert "    log:" in body and "    benchmark:" in body, name
         shell = body.split("    shell:", 1)[1]
         assert shell.strip().startswith('"fowt '), name
     snakefile = (REPO / "Snakefile").read_text()
+    study = (REPO / "workflow" / "study.smk").read_text()
     for smk in sorted((REPO / "workflow" / "rules").glob("*.smk")):
-        assert f'include: "workflow/rules/{smk.name}"' in snakefile
+        if smk.name == "comparison.smk":  # beside the studies, not in each
+            assert f'include: "workflow/rules/{smk.name}"' in snakefile
+        else:
+            assert f'include: "rules/{smk.name}"' in study, smk.name
     assert re.findall(r"^rule (\w+):", snakefile, flags=re.MULTILINE) == ["all"]
 
 

@@ -29,6 +29,8 @@ rule studies:
         ),
     log:
         "logs/studies.log",
+    benchmark:
+        "logs/benchmarks/studies.tsv"
     localrule: True
     shell:
         "fowt write-json --json {params.manifest:q} --output {output} > {log} 2>&1"
@@ -41,11 +43,15 @@ rule comparison:
     output:
         table=report(_layout.comparison_result("comparison_table"), caption="../report/comparison.rst", category="Comparison"),
         summary=_layout.comparison_result("comparison_summary"),
+        headlines=_layout.comparison_result("comparison_headlines"),
         figure=report(_layout.comparison_result("comparison_figure"), caption="../report/comparison.rst", category="Comparison"),
         bands=report(_layout.comparison_result("comparison_bands_figure"), caption="../report/comparison.rst", category="Comparison"),
     params:
         studies=" ".join(f"{name}={_layout.study_folders(name)['results']}" for name in STUDIES),
-        spec=fowt.pipeline.config.canonical_json(CONFIG.comparison.model_dump()),
+        spec=fowt.pipeline.config.canonical_json(
+            {**CONFIG.comparison.model_dump(), "return_periods": list(CONFIG.extremes.return_periods),
+             "descriptions": {name: CONFIG.studies[name].description for name in STUDIES}}
+        ),
     log:
         "logs/comparison.log",
     benchmark:
@@ -54,5 +60,5 @@ rule comparison:
         mem_mb=4000,
     shell:
         "fowt compare-studies --studies {params.studies} --baseline {BASELINE} --spec-json {params.spec:q}"
-        " --table {output.table} --summary {output.summary} --figure {output.figure} --bands-figure {output.bands}"
+        " --table {output.table} --summary {output.summary} --headlines {output.headlines} --figure {output.figure} --bands-figure {output.bands}"
         " > {log} 2>&1"

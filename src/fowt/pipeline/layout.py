@@ -1,7 +1,7 @@
 """Where each study of a run keeps its products and logs, and what ``rule all`` asks for.
 
 A config without ``studies`` is one study: its products in ``results/``, its logs in ``logs/``.
-A config with ``studies`` gives each study ``results/<name>/`` and ``logs/<name>/`` (a complete
+A config with ``studies`` gives each study ``results/<name>/`` and ``logs/studies/<name>/`` (a complete
 results folder each, as a one-study run would have made), and puts the manifest
 (``results/studies.json``) and the comparison (``results/comparison/``) beside them. Paths inside
 a study's folder come from the products registry (:mod:`fowt.pipeline.products`).
@@ -22,7 +22,7 @@ def study_folders(name: str) -> dict[str, str]:
     """``{"results": ..., "logs": ...}`` of study ``name`` (``""``: the config's own one study)."""
     if not name:
         return {"results": RESULTS, "logs": LOGS}
-    return {"results": f"{RESULTS}/{name}", "logs": f"{LOGS}/{name}"}
+    return {"results": f"{RESULTS}/{name}", "logs": f"{LOGS}/studies/{name}"}
 
 
 def study_result(name: str, study: StudyConfig, product: str, **fields: object) -> str:

@@ -221,6 +221,9 @@ PRODUCTS: tuple[Product, ...] = (
             "values, paired difference and interval, survives / changes / reverses", "comparison", scope=COMPARISON),
     Product("comparison_summary", "comparison/summary.md", FILE, "The findings in plain language, one line each",
             "comparison", scope=COMPARISON, media="text/markdown"),
+    Product("comparison_headlines", "comparison/headlines.md", FILE, "The headline numbers of every study in one "
+            "table (median surge, return levels, heave-pitch r), with their changes", "comparison", scope=COMPARISON,
+            media="text/markdown"),
     Product("comparison_figure", "comparison/findings.png", PNG, "Relative change of each finding with its paired "
             "interval, by verdict", "comparison", scope=COMPARISON),
     Product("comparison_bands_figure", "comparison/bands.png", PNG, "The studies' ensemble bands overlaid",

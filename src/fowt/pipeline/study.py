@@ -277,8 +277,10 @@ ANALYSIS_KEYS = tuple(AnalysisSettings.model_fields)
 
 #: A study's name: its folder under results/ and logs/, and the prefix of its rules.
 STUDY_NAME_PATTERN = r"^[a-z][a-z0-9_]{0,39}$"
-#: Names a study cannot take: the comparison's folder beside the studies' folders.
-RESERVED_STUDY_NAMES: tuple[str, ...] = ("comparison",)
+#: Names a study cannot take: the comparison's folder beside the studies' folders, and every
+#: top-level name of a one-study results folder (so that neither layout can overwrite the other).
+RESERVED_STUDY_NAMES: tuple[str, ...] = ("comparison", "blocks", "catalog", "events", "extremes", "figures",
+                                         "inputs", "loads", "studies")
 #: What a study can change; everything else (trials, seeds, time grid, analyses) is shared, so
 #: that trial i of every study draws the same wind and wave streams and differences are paired.
 STUDY_VARIANT_KEYS: tuple[str, ...] = ("preset", "physics_overrides", "environment", "rotor_table")
@@ -324,7 +326,7 @@ def _study_names(studies: Mapping[str, StudyVariant]) -> Mapping[str, StudyVaria
     for name in studies:
         if not re.match(STUDY_NAME_PATTERN, name) or name in RESERVED_STUDY_NAMES:
             raise fail((name,), name, "use a name of 1-40 lower-case letters, digits and underscores, starting "
-                       f"with a letter (not {', '.join(RESERVED_STUDY_NAMES)})")
+                       f"with a letter, other than {', '.join(RESERVED_STUDY_NAMES)}")
     return studies
 
 

@@ -154,8 +154,14 @@ STAGES: tuple[Stage, ...] = (
         arg("--spec-json", help="findings, n_boot, confidence, tolerance, seed"),
         arg("--table", help="the findings table (.csv)"),
         arg("--summary", help="the findings in plain language (.md)"),
+        arg("--headlines", help="the headline numbers of every study (.md)"),
         arg("--figure", help="relative changes with their intervals (.png)"),
         arg("--bands-figure", help="the studies' bands overlaid (.png)"),
+    )),
+    Stage("insert-table", comparison.insert_table, "Copy a generated Markdown table into a document, between markers.", (
+        arg("--table", help="the generated table (.md)"),
+        arg("--document", help="the document (.md) holding the markers"),
+        arg("--marker", help="the markers' name: <!-- NAME: generated ... --> ... <!-- /NAME -->"),
     )),
     Stage("events", events.events, "Flag and classify events (at most top_k per category): the events table.", (
         arg("--ensemble"),
