@@ -62,3 +62,18 @@ rule comparison:
         "fowt compare-studies --studies {params.studies} --baseline {BASELINE} --spec-json {params.spec:q}"
         " --table {output.table} --summary {output.summary} --headlines {output.headlines} --figure {output.figure} --bands-figure {output.bands}"
         " > {log} 2>&1"
+
+
+rule studies_catalog:
+    input:
+        _layout.catalog_inputs(STUDIES, CONFIG),
+        manifest=_layout.comparison_result("studies"),
+    output:
+        directory(_layout.comparison_result("studies_catalog")),
+    log:
+        "logs/studies_catalog.log",
+    benchmark:
+        "logs/benchmarks/studies_catalog.tsv"
+    localrule: True
+    shell:
+        "fowt studies-catalog --results results --manifest {input.manifest} --output {output}/catalog.json > {log} 2>&1"

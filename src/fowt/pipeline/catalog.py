@@ -350,3 +350,40 @@ def _simulation_assets(results: Path, attrs: Mapping[str, Any]) -> list[Asset]:
             out.append((f"{block.asset}-{start}-{stop}", results / folder / name, block.media_type, list(block.roles),
                         f"{block.description}, trials {int(start)}..{int(stop) - 1}"))
     return out
+
+
+def build_studies_catalog(results: str | os.PathLike, output: str | os.PathLike, manifest: Mapping[str, Any]) -> Path:
+    """The catalog of a multi-study results folder: each study's own catalog as a child (linked,
+    not copied: each study folder stays a complete results folder) and the comparison as an item."""
+    import pystac
+
+    results = Path(results)
+    output = Path(output)
+    names = [study["name"] for study in manifest["studies"]]
+    catalog = pystac.Catalog(
+        id=f"{CATALOG_ID}-studies",
+        title="fowt: several studies on the same trials, compared",
+        description=f"Studies {', '.join(names)} against the baseline {manifest['baseline']}",
+        extra_fields={"fowt:studies": dict(manifest), "fowt:version": _fowt_version()},
+    )
+    for name in names:
+        child = results / name / "catalog" / "catalog.json"
+        if child.is_file():
+            catalog.add_link(pystac.Link(rel="child", target=str(child.resolve()), media_type=pystac.MediaType.JSON,
+                                         title=f"study {name}"))
+    compared = [p for p in products.of_scope(products.COMPARISON) if (results / p.path).exists()]
+    items: dict[str, Any] = {}
+    assets_for: dict[str, list[Asset]] = {}
+    if compared:
+        items["comparison"] = pystac.Item(
+            id="comparison", geometry=None, bbox=None, datetime=max(_mtime(results / p.path) for p in compared),
+            properties={"title": "Each study against the baseline", "fowt:baseline": manifest["baseline"]},
+        )
+        assets_for["comparison"] = [
+            (p.name, results / p.path, p.media_type,
+             list(products.FIGURE_ROLES if p.kind == products.PNG else products.DATA_ROLES), p.description)
+            for p in compared
+        ]
+        catalog.add_item(items["comparison"])
+    _save(catalog, items, assets_for, output)
+    return output

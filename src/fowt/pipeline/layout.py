@@ -49,12 +49,23 @@ def baseline(studies: Mapping[str, StudyConfig], config: StudyConfig) -> str:
 
 
 def comparison_products(studies: Mapping[str, StudyConfig], config: StudyConfig) -> list[str]:
-    """The manifest of a multi-study run and, with two studies or more, the comparison."""
+    """The products beside the studies of a multi-study run: the manifest, the catalog and, with
+    two studies or more, the comparison (none for a one-study config)."""
     if not config.studies:
         return []
-    names = ["studies"] + ([p.name for p in products.of_scope(products.COMPARISON) if p.name != "studies"]
-                           if len(studies) > 1 else [])
+    names = [p.name for p in products.of_scope(products.COMPARISON)]
+    if len(studies) < 2:
+        names = ["studies", "studies_catalog"]
     return [comparison_result(name) for name in names]
+
+
+def catalog_inputs(studies: Mapping[str, StudyConfig], config: StudyConfig) -> list[str]:
+    """What the multi-study catalog lists: each study's catalog (when made) and the comparison."""
+    own = [comparison_result(name) for name in ("studies", "studies_catalog")]
+    listed = [path for path in comparison_products(studies, config) if path not in own]
+    if config.comparison.study_products:
+        listed += [study_result(name, study, "catalog") for name, study in studies.items()]
+    return listed
 
 
 #: The products each group of findings reads from every study (fowt.analysis.compare).

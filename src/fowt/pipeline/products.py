@@ -228,6 +228,8 @@ PRODUCTS: tuple[Product, ...] = (
             "interval, by verdict", "comparison", scope=COMPARISON),
     Product("comparison_bands_figure", "comparison/bands.png", PNG, "The studies' ensemble bands overlaid",
             "comparison", scope=COMPARISON),
+    Product("studies_catalog", "catalog", FOLDER, "STAC catalog of the studies (each study's catalog as a child) "
+            "and the comparison", "studies_catalog", scope=COMPARISON, media="application/json", files="*.json"),
 )
 
 _BY_NAME: dict[str, Product] = {product.name: product for product in PRODUCTS}

@@ -158,6 +158,12 @@ STAGES: tuple[Stage, ...] = (
         arg("--figure", help="relative changes with their intervals (.png)"),
         arg("--bands-figure", help="the studies' bands overlaid (.png)"),
     )),
+    Stage("studies-catalog", catalog.studies_catalog,
+          "The STAC catalog of a multi-study folder: each study's catalog as a child, the comparison as an item.", (
+        arg("--results", help="the folder holding studies.json"),
+        arg("--manifest", help="studies.json"),
+        OUTPUT,
+    )),
     Stage("insert-table", comparison.insert_table, "Copy a generated Markdown table into a document, between markers.", (
         arg("--table", help="the generated table (.md)"),
         arg("--document", help="the document (.md) holding the markers"),
