@@ -60,7 +60,7 @@ for study_name, study in STUDIES.items():
         config: {"study": study, **layout.study_folders(study_name)}
     use rule * from study_module as study_rules*
 
-if CONFIG.studies:
+if CONFIG.declared_studies():
     include: "workflow/rules/comparison.smk"
 
 

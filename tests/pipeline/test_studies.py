@@ -125,10 +125,46 @@ def test_shipped_multi_study_configs_validate():
     from fowt.pipeline import config as cfg
 
     default = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
-    for name, expected in (("compare.yaml", {"paper", "corrected"}), ("switches.yaml", None)):
+    for name, expected in (("compare.yaml", {"paper", "corrected"}), ("switches.yaml", None), ("dlc.yaml", None)):
         merged = cfg.merge_config(default, yaml.safe_load((REPO / "config" / name).read_text()))
         _, studies = cfg.study_configs(merged, base_dir=REPO)
         if expected:
             assert set(studies) == expected
         assert len({study.simulation_hash for study in studies.values()}) == len(studies), name
         assert len({study.seed_root for study in studies.values()}) == 1
+
+
+def test_a_design_load_grid_is_one_study_per_point():
+    from fowt.pipeline import config as cfg
+
+    merged = cfg.merge_config(yaml.safe_load((REPO / "config" / "config.yaml").read_text()), {
+        "studies": {"reference": {}},
+        "grid": {"mean_wind_mps": [12, 24.5], "turbulence_class": ["A", "B"],
+                 "sea_states": {"calm": {"significant_wave_height_m": 2.0, "peak_period_s": 8.0}, "wind": {}}}})
+    _, studies = cfg.study_configs(merged)
+    assert list(studies) == ["reference"] + [f"u{u}_{c}_{s}" for u in ("12", "24p5") for c in "ab" for s in ("calm", "wind")]
+    point = studies["u24p5_b_calm"].environment
+    assert (point.mean_wind_mps, point.turbulence_class, point.significant_wave_height_m, point.peak_period_s) == (
+        24.5, "B", 2.0, 8.0)
+    assert studies["u12_a_wind"].environment.significant_wave_height_m is None
+    assert len({study.simulation_hash for study in studies.values()}) == len(studies)
+
+
+def test_a_grid_point_named_like_a_study_is_refused():
+    from fowt.pipeline import config as cfg
+
+    merged = cfg.merge_config(yaml.safe_load((REPO / "config" / "config.yaml").read_text()), {
+        "studies": {"u12_b_wind": {}}, "grid": {"mean_wind_mps": [12]}})
+    with pytest.raises(FowtInputError, match="the grid point 'u12_b_wind' has the name of a study"):
+        cfg.study_configs(merged)
+
+
+def test_a_grid_plans_each_point_and_the_summary(tmp_path):
+    grid = override(tmp_path, "grid", {"grid": {"mean_wind_mps": [12, 24], "sea_states": {
+        "calm": {"significant_wave_height_m": 2.0, "peak_period_s": 8.0}}},
+        "comparison": {"findings": ["extremes", "loads"], "study_products": False}})
+    jobs = planned_jobs(tmp_path, extra_configs=(grid,))
+    for point in ("u12_b_calm", "u24_b_calm"):
+        assert jobs[f"{point}_simulate_block"] == 2 and jobs[f"{point}_extremes"] == 1 and jobs[f"{point}_loads"] == 1
+        assert f"{point}_bands" not in jobs and f"{point}_catalog" not in jobs
+    assert jobs["comparison"] == 1 and jobs["studies_catalog"] == 1

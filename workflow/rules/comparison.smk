@@ -6,6 +6,7 @@
 from fowt.pipeline import layout as _layout
 
 BASELINE = _layout.baseline(STUDIES, CONFIG)
+DECLARED = CONFIG.declared_studies()
 
 
 rule studies:
@@ -19,7 +20,7 @@ rule studies:
                     {
                         "name": name,
                         "path": name,
-                        "description": CONFIG.studies[name].description,
+                        "description": DECLARED[name].description,
                         "preset": study.physics.name,
                         "simulation_hash": study.simulation_hash,
                     }
@@ -50,7 +51,8 @@ rule comparison:
         studies=" ".join(f"{name}={_layout.study_folders(name)['results']}" for name in STUDIES),
         spec=fowt.pipeline.config.canonical_json(
             {**CONFIG.comparison.model_dump(), "return_periods": list(CONFIG.extremes.return_periods),
-             "descriptions": {name: CONFIG.studies[name].description for name in STUDIES}}
+             "stride": CONFIG.heave_pitch.stride,
+             "descriptions": {name: DECLARED[name].description for name in STUDIES}}
         ),
     log:
         "logs/comparison.log",

@@ -676,6 +676,38 @@ properties:
           description: 'Rotor table of this study (default: the config''s).'
           type: [string, 'null']
           default: null
+  grid:
+    description: A design-load-case sweep expanded into studies (docs/studies.md), after those of studies.
+    type: [object, 'null']
+    default: null
+    additionalProperties: false
+    required: [mean_wind_mps]
+    properties:
+      mean_wind_mps:
+        description: Mean hub wind speeds (m/s).
+        type: array
+        minItems: 1
+        uniqueItems: true
+        items:
+          type: number
+          minimum: 3
+          maximum: 50
+      turbulence_class:
+        description: IEC normal-turbulence classes.
+        type: array
+        default: [B]
+        minItems: 1
+        uniqueItems: true
+        items:
+          type: string
+          enum: [A, B, C]
+      sea_states:
+        description: 'Named sea states: environment settings (significant_wave_height_m, peak_period_s, peak_enhancement,
+          or wave_reference_wind_mps); {} is the sea of the mean wind.'
+        type: object
+        additionalProperties:
+          type: object
+          additionalProperties: true
   comparison:
     description: How the studies of a multi-study config are compared (fowt.analysis.compare, docs/comparison.md).
     type: object
@@ -688,11 +720,11 @@ properties:
       findings:
         description: Groups of findings compared; only their products are made for the comparison.
         type: array
-        default: [bands, extremes, heave_pitch, events, attribution]
+        default: [bands, extremes, heave_pitch, events, attribution, loads]
         uniqueItems: true
         items:
           type: string
-          enum: [bands, extremes, heave_pitch, events, attribution]
+          enum: [bands, extremes, heave_pitch, events, attribution, loads]
       study_products:
         description: Make every study's full set of products (true) or only what the comparison reads (false).
         type: boolean

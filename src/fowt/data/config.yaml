@@ -133,3 +133,7 @@ comparison:                   # each study against the baseline (docs/comparison
   confidence: 0.95
   tolerance: 0.1              # a finding survives a change within 10 % (or an interval holding 0)
   seed: 0
+# A design-load-case sweep (docs/studies.md), expanded into studies named u<speed>_<class>_<sea>:
+# e.g. {mean_wind_mps: [12, 18, 24], turbulence_class: [A, B],
+#       sea_states: {calm: {significant_wave_height_m: 2.0, peak_period_s: 8.0}}}. null: none.
+grid: null

@@ -100,17 +100,18 @@ def study_configs(
 ) -> tuple[StudyConfig, dict[str, StudyConfig]]:
     """The config and its studies: ``(config, {name: study})``.
 
-    Without ``studies`` the config is its own one study, named ``""`` (its results in ``results/``).
-    Each declared study is the config with the study's keys merged over it (``physics_overrides``
+    Without ``studies`` or ``grid`` the config is its own one study, named ``""`` (its results in
+    ``results/``). Each declared study (those of ``studies``, then the grid's points) is the config with the study's keys merged over it (``physics_overrides``
     and ``environment`` key by key) and no ``studies`` of its own, validated as a config; its
     errors name the study (``config: studies.corrected: physics_overrides.x: ...``).
     """
     base = validate_config(config, schema, base_dir=base_dir)
-    if not base.studies:
+    declared = base.declared_studies()
+    if not declared:
         return base, {"": base}
-    shared = {key: value for key, value in config.items() if key not in ("studies", "comparison")}
+    shared = {key: value for key, value in config.items() if key not in ("studies", "grid", "comparison")}
     studies = {}
-    for name, variant in base.studies.items():
+    for name, variant in declared.items():
         merged = merge_config(shared, to_plain(variant.given()))
         if "preset" in variant.given() and "physics_overrides" not in variant.given():
             merged["physics_overrides"] = dict(config.get("physics_overrides") or {})

@@ -51,7 +51,7 @@ def baseline(studies: Mapping[str, StudyConfig], config: StudyConfig) -> str:
 def comparison_products(studies: Mapping[str, StudyConfig], config: StudyConfig) -> list[str]:
     """The products beside the studies of a multi-study run: the manifest, the catalog and, with
     two studies or more, the comparison (none for a one-study config)."""
-    if not config.studies:
+    if not config.declared_studies():
         return []
     names = [p.name for p in products.of_scope(products.COMPARISON)]
     if len(studies) < 2:
@@ -73,8 +73,9 @@ COMPARISON_INPUTS: dict[str, tuple[str, ...]] = {
     "bands": ("ensemble", "bands"),
     "extremes": ("extremes",),
     "heave_pitch": ("ensemble",),
-    "events": ("events",),
+    "events": ("events", "event_criteria"),
     "attribution": ("verdicts", "attribution"),
+    "loads": ("loads_table",),
 }
 
 

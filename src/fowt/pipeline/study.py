@@ -285,7 +285,7 @@ RESERVED_STUDY_NAMES: tuple[str, ...] = ("comparison", "blocks", "catalog", "eve
 #: that trial i of every study draws the same wind and wave streams and differences are paired.
 STUDY_VARIANT_KEYS: tuple[str, ...] = ("preset", "physics_overrides", "environment", "rotor_table")
 #: The groups of findings a comparison can cover (fowt.analysis.compare).
-COMPARISON_GROUPS: tuple[str, ...] = ("bands", "extremes", "heave_pitch", "events", "attribution")
+COMPARISON_GROUPS: tuple[str, ...] = ("bands", "extremes", "heave_pitch", "events", "attribution", "loads")
 
 
 class StudyVariant(Section):
@@ -320,6 +320,39 @@ class ComparisonSettings(Section):
     tolerance: Number = Field(
         0.1, ge=0, lt=10, description="A finding survives when its relative change is within this (or its interval holds 0).")
     seed: Integer = Field(defaults.BOOTSTRAP_SEED, ge=0, le=2**63 - 1, description="Seed of the bootstrap resampling.")
+
+
+class DesignLoadGrid(Section):
+    """A design-load-case sweep (IEC 61400-3 DLC 1.x style): one study per combination of mean
+    wind speed, turbulence class and sea state, named ``u<speed>_<class>_<sea>`` (e.g. ``u12_a_calm``)."""
+
+    mean_wind_mps: unique_list(Annotated[Number, Field(ge=3, le=50)], min_length=1) = Field(  # type: ignore[valid-type]
+        description="Mean hub wind speeds (m/s).")
+    turbulence_class: unique_list(Literal["A", "B", "C"], min_length=1) = Field(  # type: ignore[valid-type]
+        ("B",), description="IEC normal-turbulence classes.")
+    sea_states: Mapping[str, Mapping[str, Any]] = Field(
+        default_factory=lambda: {"wind": {}},
+        description="Named sea states: environment settings (significant_wave_height_m, peak_period_s, "
+        "peak_enhancement, or wave_reference_wind_mps); {} is the sea of the mean wind.")
+
+    @model_validator(mode="after")
+    def _sea_names(self) -> DesignLoadGrid:
+        for name in self.sea_states:
+            if not re.match(r"^[a-z][a-z0-9]{0,15}$", name):
+                raise fail(("sea_states", name), name, "use a name of 1-16 lower-case letters and digits, starting with a letter")
+        return self
+
+    def studies(self) -> dict[str, StudyVariant]:
+        """Every combination as a study (wind speed, then class, then sea state, in the order given)."""
+        points = {}
+        for speed in self.mean_wind_mps:
+            for turbulence in self.turbulence_class:
+                for sea, settings in self.sea_states.items():
+                    name = f"u{speed:g}_{turbulence.lower()}_{sea}".replace(".", "p")
+                    environment = {"mean_wind_mps": speed, "turbulence_class": turbulence, **settings}
+                    points[name] = StudyVariant(
+                        description=f"{speed:g} m/s, class {turbulence}, sea {sea}", environment=environment)
+        return points
 
 
 def _study_names(studies: Mapping[str, StudyVariant]) -> Mapping[str, StudyVariant]:
@@ -369,6 +402,8 @@ class StudyConfig(Section):
         description="Several studies in one workflow (docs/studies.md): name -> what differs from the settings above "
         f"({', '.join(STUDY_VARIANT_KEYS)}). Each study gets results/<name>/ and the same seeds for trial i. "
         "Empty: the one study of this config, in results/.")
+    grid: DesignLoadGrid | None = Field(
+        None, description="A design-load-case sweep expanded into studies (docs/studies.md), after those of studies.")
     comparison: ComparisonSettings = Field(default_factory=ComparisonSettings)
 
     _physics_requested: Physics = PrivateAttr()
@@ -390,16 +425,26 @@ class StudyConfig(Section):
         except (OSError, UnicodeDecodeError) as exc:
             raise fail(("rotor_table",), self.rotor.label, f"the file cannot be read as a rotor table ({exc})") from None
         self._physics = effective_physics(self._physics_requested, table_is_fine)
+        declared = self.declared_studies()
         baseline = self.comparison.baseline
-        if baseline is not None and baseline not in self.studies:
+        if baseline is not None and baseline not in declared:
             raise fail(("comparison", "baseline"), baseline,
-                       f"use one of the studies ({', '.join(self.studies) or 'none declared'})")
+                       f"use one of the studies ({', '.join(declared) or 'none declared'})")
         for name in ANALYSIS_KEYS:
             try:
                 getattr(self.analysis, name).check_run(self.run)
             except RuleError as exc:
                 raise prefixed(("analysis", name), exc) from None
         return self
+
+    def declared_studies(self) -> dict[str, StudyVariant]:
+        """The studies of ``studies`` and then those of ``grid``, by name (empty: one unnamed study)."""
+        declared = dict(self.studies)
+        for name, point in (self.grid.studies() if self.grid else {}).items():
+            if name in declared:
+                raise fail(("grid",), name, f"the grid point {name!r} has the name of a study of studies; rename one")
+            declared[name] = point
+        return declared
 
     # -- the resolved study -----------------------------------------------------------------------
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -10,9 +11,17 @@ from typing import Any
 from fowt.errors import FowtInputError
 from fowt.pipeline.stages.common import json_arg, log, setting
 
-#: The study products each part of :class:`fowt.analysis.compare.StudyProducts` comes from.
-_STORES = {"extremes": "extremes", "attribution": "attribution"}
-_TABLES = {"events": "events", "verdicts": "verdicts"}
+#: The parts of :class:`fowt.analysis.compare.StudyProducts` each group of findings reads, and the
+#: product each part comes from (the ensemble is always read).
+_PARTS = {"extremes": {"extremes": "extremes"}, "events": {"events": "events"},
+          "attribution": {"verdicts": "verdicts", "attribution": "attribution"}}
+#: The headline findings (docs/physics.md's switch table), ``{period}`` the return period used.
+HEADLINES: tuple[tuple[str, str], ...] = (
+    ("surge.median", "median surge"),
+    ("surge.max.return_level_{period}", "surge max, once in {period} trials"),
+    ("pitch.max.return_level_{period}", "pitch max, once in {period} trials"),
+    ("heave_pitch.r", "heave\u2013pitch r"),
+)
 
 
 def _named_folders(studies: Sequence[str]) -> dict[str, str]:
@@ -28,25 +37,31 @@ def _named_folders(studies: Sequence[str]) -> dict[str, str]:
     return folders
 
 
-def study_products(name: str, folder: str, findings: Sequence[str]) -> Any:
-    """What the comparison reads of one study's results folder (the products that exist)."""
+def _present(folder: str, product: str) -> str | None:
+    from fowt.pipeline import products
+
+    location = products.location(folder, product)
+    return location if os.path.exists(location) else None
+
+
+def study_products(name: str, folder: str, groups: Sequence[str]) -> Any:
+    """What the comparison reads of one study's results folder: the products of ``groups`` that exist."""
     import pandas as pd
 
     from fowt import store
     from fowt.analysis.compare import StudyProducts
-    from fowt.pipeline import products
-
-    def present(product: str) -> str | None:
-        location = products.location(folder, product)
-        return location if os.path.exists(location) else None
 
     parts: dict[str, Any] = {}
-    for part, product in _STORES.items():
-        location = present(product)
-        parts[part] = store.open_store(location) if location else None
-    for part, product in _TABLES.items():
-        location = present(product)
-        parts[part] = pd.read_csv(location) if location else None
+    for group in groups:
+        for part, product in _PARTS.get(group, {}).items():
+            location = _present(folder, product)
+            if location is None:
+                continue
+            parts[part] = store.open_store(location) if location.endswith(".zarr") else pd.read_csv(location)
+    criteria = _present(folder, "event_criteria")
+    if "events" in parts and criteria:
+        with open(criteria, encoding="utf-8") as handle:
+            parts["top_k"] = json.load(handle).get("top_k")
     return StudyProducts(name=name, ensemble=store.open_ensemble(folder), **parts)
 
 
@@ -57,11 +72,13 @@ def compare_studies(
     spec_json: str,
     table: str,
     summary: str,
+    headlines: str,
     figure: str,
     bands_figure: str,
 ) -> None:
     """Each study against ``baseline``: the findings table (CSV), one plain-language line per
-    finding (Markdown), the forest plot of the relative changes and the studies' bands overlaid."""
+    finding and the headline numbers (Markdown), the forest plot of the relative changes and the
+    studies' bands overlaid."""
     from fowt import store
     from fowt.analysis.compare import compare_many
     from fowt.figures.compare import plot_findings, plot_study_bands
@@ -70,20 +87,28 @@ def compare_studies(
     folders = _named_folders(studies)
     if baseline not in folders:
         raise FowtInputError(f"--baseline: {baseline!r} is not one of the studies ({', '.join(folders)})")
-    findings = list(setting(spec, "findings"))
-    loaded = [study_products(name, folder, findings) for name, folder in folders.items()]
+    groups = list(setting(spec, "findings"))
+    loaded = [study_products(name, folder, groups) for name, folder in folders.items()]
     result = compare_many(
         loaded, baseline,
+        return_periods=[float(p) for p in setting(spec, "return_periods")],
         n_boot=int(setting(spec, "n_boot")),
         confidence=float(setting(spec, "confidence")),
         tolerance=float(setting(spec, "tolerance")),
         seed=int(setting(spec, "seed")),
-        groups=findings,
+        stride=int(setting(spec, "stride")),
     )
+    result = result[result["group"].isin(groups)].reset_index(drop=True)
+    n_trials = int(loaded[0].ensemble.sizes["trial"])
     store.write_text_atomic(table, result.to_csv(index=False))
     store.write_text_atomic(summary, summary_markdown(result, baseline))
+    loads = {name: _load_row(folder) for name, folder in folders.items()} if "loads" in groups else {}
+    store.write_text_atomic(headlines, headlines_markdown(
+        result, baseline, dict(setting(spec, "descriptions")), headline_period(setting(spec, "return_periods"), n_trials),
+        loads))
     plot_findings(result, figure)
-    plot_study_bands({name: store.open_product(folder, "bands") for name, folder in folders.items()}, bands_figure)
+    bands = {name: store.open_product(folder, "bands") for name, folder in folders.items() if _present(folder, "bands")}
+    plot_study_bands(bands, bands_figure)
     verdicts = result["verdict"].value_counts().to_dict()
     log(f"comparison: {len(result)} findings against {baseline}: "
         + ", ".join(f"{count} {verdict}" for verdict, count in verdicts.items()) + f" -> {Path(table).parent}")
@@ -97,6 +122,66 @@ def summary_markdown(result: Any, baseline: str) -> str:
         for group, group_rows in rows.groupby("group", sort=False):
             lines += [f"### {group}", ""] + [f"- {sentence}" for sentence in group_rows["sentence"]] + [""]
     return "\n".join(lines)
+
+
+def headline_period(return_periods: Sequence[float], n_trials: int) -> float:
+    """The return period of the headline return levels: the longest not beyond the trial count."""
+    within = [float(p) for p in return_periods if float(p) <= n_trials]
+    return max(within) if within else min(float(p) for p in return_periods)
+
+
+def _load_row(folder: str) -> dict[str, Any] | None:
+    """The first load channel's DEL fit of a study (loads/gev.csv), if it was made."""
+    import pandas as pd
+
+    location = _present(folder, "loads_table")
+    if location is None:
+        return None
+    table = pd.read_csv(location)
+    return None if table.empty else table.iloc[0].to_dict()
+
+
+def _value(number: float, signed: bool = False) -> str:
+    if number != number:
+        return "\u2013"
+    return (f"{number:+.3g}" if signed else f"{number:.3g}").replace("-", "\u2212")
+
+
+def _cell(row: Any, baseline_value: bool) -> str:
+    """A headline cell: the baseline's value, or the study's with its paired change and interval."""
+    if baseline_value:
+        return f"{_value(row['baseline'])} {row['units']}".strip()
+    change = (f"{_value(row['difference'], True)} [{_value(row['difference_low'], True)}, "
+              f"{_value(row['difference_high'], True)}]")
+    return f"{_value(row['other'])} ({change}) {row['verdict']}"
+
+
+def headlines_markdown(result: Any, baseline: str, descriptions: dict[str, str], period: float,
+                       loads: dict[str, dict[str, Any] | None]) -> str:
+    """The headline numbers of every study in one Markdown table: the baseline's values, then each
+    study's values with the paired change from the baseline, its interval and verdict; the DEL's
+    return level of each study's first load channel when the loads were made."""
+    heads = [(finding.format(period=f"{period:g}"), words.format(period=f"{period:g}")) for finding, words in HEADLINES]
+    columns = ["study", "description", *[words for _, words in heads]]
+    load_rows = {name: row for name, row in loads.items() if row}
+    if load_rows:
+        channel = next(iter(load_rows.values()))["variable"]
+        columns.append(f"{channel} DEL, once in {period:g} trials")
+    lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
+    studies = [baseline, *dict.fromkeys(result["study"])]
+    for study in studies:
+        cells = [f"`{study}`", descriptions.get(study, "")]
+        for finding, _ in heads:
+            rows = result[(result["finding"] == finding) & (result["study"] == (studies[1] if study == baseline else study))]
+            cells.append(_cell(rows.iloc[0], study == baseline) if len(rows) else "\u2013")
+        if load_rows:
+            row = load_rows.get(study)
+            level = row.get(f"rl_{period:g}") if row else None
+            cells.append(f"{_value(float(level))} {row.get('units', '')}".strip() if level is not None else "\u2013")
+        lines.append("| " + " | ".join(cells) + " |")
+    note = (f"Changes are the study minus {baseline} on the same trials, with {result.attrs.get('confidence', 0.95):.0%} "
+            "paired bootstrap intervals; the verdict is docs/comparison.md's rule.")
+    return "\n".join(lines) + "\n\n" + note + "\n"
 
 
 def _markers(name: str) -> tuple[str, str]:
