@@ -109,12 +109,19 @@ def disk_usage(path: Path) -> tuple[int, int]:
     return allocated, apparent
 
 
+def _benchmark_files(logs: Path) -> list[tuple[str, Path]]:
+    """``(rule, tsv)`` of every ``benchmark:`` file: ``logs/benchmarks/`` and, for a multi-study
+    run, each study's ``logs/studies/<name>/benchmarks/`` (its rules named ``<name>_<rule>``)."""
+    roots = [("", logs / "benchmarks")]
+    roots += [(f"{study.name}_", study / "benchmarks") for study in sorted((logs / "studies").glob("*")) if study.is_dir()]
+    return [(prefix + tsv.relative_to(root).parts[0].removesuffix(".tsv"), tsv)
+            for prefix, root in roots for tsv in sorted(root.rglob("*.tsv"))]
+
+
 def rule_benchmarks(logs: Path) -> dict[str, dict[str, float]]:
     """Per rule: jobs, total and max seconds, max RSS (MB) from the ``benchmark:`` TSVs."""
     out: dict[str, dict[str, float]] = {}
-    root = logs / "benchmarks"
-    for tsv in sorted(root.rglob("*.tsv")):
-        rule = tsv.relative_to(root).parts[0].removesuffix(".tsv")
+    for rule, tsv in _benchmark_files(logs):
         with open(tsv, newline="") as handle:
             rows = list(csv.DictReader(handle, delimiter="\t"))
         for row in rows:
@@ -205,9 +212,10 @@ def main(argv: list[str] | None = None) -> int:
         "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "targets": TARGETS,
     }
-    if n_trials and n_trials < FULL_TRIALS and "simulate_block" in rules:
-        # the stages whose work grows with the trial count, spread over the cores
-        scaled = sum(rules.get(rule, {}).get("total_s", 0.0) for rule in SCALES_WITH_TRIALS) / max(1, args.cores)
+    growing = [rule for rule in rules if rule.split("_", 1)[-1] in SCALES_WITH_TRIALS or rule in SCALES_WITH_TRIALS]
+    if n_trials and n_trials < FULL_TRIALS and any(rule.endswith("simulate_block") for rule in rules):
+        # the stages whose work grows with the trial count (in every study), spread over the cores
+        scaled = sum(rules[rule]["total_s"] for rule in growing) / max(1, args.cores)
         factor = FULL_TRIALS / n_trials
         record["extrapolated_full_wall_s"] = round(wall + scaled * (factor - 1), 1)
         record["extrapolated_full_store_bytes"] = int(
