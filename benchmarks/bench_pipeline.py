@@ -212,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
         "date": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "targets": TARGETS,
     }
-    growing = [rule for rule in rules if rule.split("_", 1)[-1] in SCALES_WITH_TRIALS or rule in SCALES_WITH_TRIALS]
+    growing = [rule for rule in rules if any(rule == r or rule.endswith(f"_{r}") for r in SCALES_WITH_TRIALS)]
     if n_trials and n_trials < FULL_TRIALS and any(rule.endswith("simulate_block") for rule in rules):
         # the stages whose work grows with the trial count (in every study), spread over the cores
         scaled = sum(rules[rule]["total_s"] for rule in growing) / max(1, args.cores)
