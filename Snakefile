@@ -1,9 +1,11 @@
 # fowt: the reproducible pipeline. `snakemake -c2` runs the whole study (config/config.yaml);
 # `snakemake -c2 --configfile config/quick.yaml` is a one-minute demo. See docs/pipeline.md.
 #
-# This file only loads and validates the config and includes the stages; the rules live in
-# workflow/rules/*.smk and shell out to `fowt <stage>` (src/fowt/pipeline/stages/); their paths
-# come from the products registry (src/fowt/pipeline/products.py).
+# This file only loads and validates the config and instantiates the stages: one module per study
+# (workflow/study.smk, which includes workflow/rules/*.smk), and for a config with several studies
+# the comparison beside them (workflow/rules/comparison.smk, docs/studies.md). The rules shell out
+# to `fowt <stage>` (src/fowt/pipeline/stages/); their paths come from the products registry
+# (src/fowt/pipeline/products.py) and the studies' folders (src/fowt/pipeline/layout.py).
 
 import sys
 from pathlib import Path
@@ -74,4 +76,11 @@ rule all:
         [layout.study_products(name, study, CONFIG) for name, study in STUDIES.items()],
         layout.comparison_products(STUDIES, CONFIG),
     default_target: True
+    localrule: True
+
+
+# `snakemake ensembles`: every study simulated and assembled, no analysis (./dev cluster's first pass).
+rule ensembles:
+    input:
+        [layout.study_result(name, study, "ensemble") for name, study in STUDIES.items()],
     localrule: True
