@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import xarray as xr
+from scipy import stats
 
 from fowt import cli
 from fowt.analysis.compare import CHANNELS, STATISTICS, compare_ensembles, ensemble_statistics
@@ -82,3 +83,257 @@ def test_fowt_compare_writes_the_table_and_the_figure(tmp_path, capsys):
     assert figure.stat().st_size > 0
     assert "band_width" in capsys.readouterr().out
     assert cli.main(["compare", str(tmp_path / "a"), str(tmp_path / "b"), "--output", str(tmp_path / "x.txt")]) == 2
+
+
+# ----------------------------------------------------------------------------------------------
+# compare_studies: every finding of two studies of the same trials
+# ----------------------------------------------------------------------------------------------
+
+from fowt.analysis.compare import (  # noqa: E402
+    COLUMNS,
+    Estimate,
+    StudyProducts,
+    compare_many,
+    compare_studies,
+    decide,
+    fit_gev_weighted,
+    resampled_percentiles,
+)
+from fowt.analysis.extremes import _mle, trial_extremes  # noqa: E402
+
+MEASURES = ("max_pitch_rate_envelope", "max_abs_pitch", "max_surge", "min_heave")
+QUANTITIES = ("wind", "waves", "interaction", "wind_total", "waves_total")
+OPTIONS = {"n_boot": 40, "stride": 5}
+
+
+def motions(n_trials: int = 200, n_time: int = 50, seed: int = 0) -> xr.Dataset:
+    """Surge, heave and pitch of a synthetic study: pitch follows heave (r ≈ 0.6), heave's median is below 0."""
+    rng = np.random.default_rng(seed)
+    heave = rng.normal(-1.0, 1.0, size=(n_trials, n_time))
+    pitch = 0.6 * heave + 0.8 * rng.normal(size=(n_trials, n_time)) + 2.0
+    surge = rng.normal(5.0, 1.0, size=(n_trials, n_time))
+    coords = {"trial": np.arange(n_trials), "time": np.arange(n_time) * 0.5,
+              "wind_seed": ("trial", np.arange(n_trials, dtype=np.uint64) + 7),
+              "wave_seed": ("trial", np.arange(n_trials, dtype=np.uint64) + 9)}
+    units = {"surge": "m", "heave": "m", "pitch": "degree"}
+    data = {"surge": surge, "heave": heave, "pitch": pitch}
+    return xr.Dataset({k: (("trial", "time"), v, {"units": units[k]}) for k, v in data.items()}, coords=coords)
+
+
+def population(seed: int = 0, n: int = 60) -> xr.Dataset:
+    """An attribution store: per sampled trial the measure of the original, same-wind and same-waves runs."""
+    rng = np.random.default_rng(seed)
+    wind, waves = rng.normal(size=(2, n))
+
+    def response(w: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return 1.0 * w + 0.5 * v + 0.3 * w * v
+
+    fresh_wind, fresh_waves = rng.normal(size=(2, n))
+    values = np.stack([response(wind, waves), response(wind, fresh_waves), response(fresh_wind, waves)], axis=1)
+    data = {m: (("trial", "sample"), values + k) for k, m in enumerate(MEASURES)}
+    shares = np.full((len(MEASURES), len(QUANTITIES)), 0.3)
+    data.update({k: (("measure", "quantity"), shares + d) for k, d in (("estimate", 0.0), ("low", -0.1),
+                                                                       ("high", 0.1))})
+    coords = {"trial": np.arange(0, 2 * n, 2), "sample": ["original", "same_wind", "same_waves"],
+              "measure": list(MEASURES), "quantity": list(QUANTITIES)}
+    return xr.Dataset(data, coords=coords)
+
+
+def events(n_trials: int = 200) -> pd.DataFrame:
+    rows = [{"trial": t, "category": c} for c, trials in (("long_correlated", (3, 17, 17, 40)),
+                                                           ("quiet_pitch", (5, 99)), ("wave_surge", (150,)))
+            for t in trials]
+    return pd.DataFrame(rows)
+
+
+def verdicts() -> pd.DataFrame:
+    labels = ["wind-dominant", "wind-dominant", "undetermined", "wind-dominant"]
+    return pd.DataFrame({"event_id": [f"long_correlated_{i}" for i in range(4)], "category": "long_correlated",
+                         "label": labels, "difference": [0.5, 0.3, -0.1, 0.4]})
+
+
+def study(name: str, ensemble: xr.Dataset, *, complete: bool = True, **products) -> StudyProducts:
+    if complete:
+        products = {"extremes": trial_extremes(ensemble), "events": events(), "verdicts": verdicts(),
+                    "attribution": population(), "top_k": 20, **products}
+    return StudyProducts(name, ensemble, **products)
+
+
+def findings(table: pd.DataFrame) -> pd.DataFrame:
+    return table.set_index("finding")
+
+
+def test_a_study_against_itself_survives_everything_with_nothing_changed():
+    a = motions()
+    table = compare_studies(study("paper", a), study("same", a.copy(deep=True)), **OPTIONS)
+    assert list(table.columns) == list(COLUMNS)
+    assert set(table["group"]) == {"bands", "extremes", "heave_pitch", "events", "attribution"}
+    assert (table["verdict"] == "survives").all()
+    np.testing.assert_array_equal(table[["difference", "difference_low", "difference_high"]].to_numpy(), 0.0)
+    np.testing.assert_array_equal(table["baseline"], table["other"])
+    expected = {"surge.median", "heave.band_width", "surge.max.return_level_1000", "heave.min.shape_xi",
+                "heave_pitch.r", "events.long_correlated.count", "attribution.max_pitch_rate_envelope.wind",
+                "attribution.min_heave.wind_minus_waves", "attribution.long_correlated.wind_dominant"}
+    assert expected <= set(table["finding"]) and table["finding"].is_unique
+    assert all(s.endswith(": survives.") and "(paper) vs" in s for s in table["sentence"])
+
+
+def test_a_shifted_study_moves_every_median_by_the_shift_and_changes_it():
+    shift = 0.5
+    a = motions()
+    b = a + shift
+    table = findings(compare_studies(study("a", a), study("b", b), **OPTIONS))
+    for channel in ("surge", "heave", "pitch"):
+        row = table.loc[f"{channel}.median"]
+        np.testing.assert_allclose(row[["difference", "difference_low", "difference_high"]].to_numpy(float), shift,
+                                   rtol=1e-9)
+        np.testing.assert_allclose(row["relative_difference"], shift / row["scale"], rtol=1e-12)
+        assert row["verdict"] == "changes"
+        width = table.loc[f"{channel}.band_width"]
+        np.testing.assert_allclose(width["difference"], 0.0, atol=1e-12)
+        assert width["verdict"] == "survives"
+    np.testing.assert_allclose(table.loc["surge.max.mean", "difference"], shift, rtol=1e-9)
+    np.testing.assert_allclose(table.loc["surge.max.return_level_100", "difference"], shift, rtol=1e-4)
+    np.testing.assert_allclose(table.loc["heave_pitch.r", "difference"], 0.0, atol=1e-9)
+    assert table.loc["heave_pitch.r", "verdict"] == "survives"
+
+
+def test_heave_flipped_reverses_the_heave_pitch_correlation():
+    a = motions()
+    b = a.assign(heave=-a["heave"])
+    table = findings(compare_studies(study("a", a, complete=False), study("b", b, complete=False), **OPTIONS))
+    r = table.loc["heave_pitch.r"]
+    np.testing.assert_allclose(r["other"], -r["baseline"], rtol=1e-9)
+    assert r["baseline"] > 0.4 and r["baseline_low"] > 0 and r["other_high"] < 0
+    assert r["verdict"] == "reverses" and r["sentence"].endswith(": reverses.")
+    assert table.loc["heave.median", "verdict"] == "reverses"
+    assert table.loc["pitch.median", "verdict"] == "survives"
+
+
+def test_the_verdict_rule():
+    same = Estimate(1.0, 0.9, 1.1)
+    flipped = Estimate(-1.0, -1.1, -0.9)
+    assert decide(same, flipped, Estimate(-2.0, -2.1, -1.9), -2.0, signed=True, tolerance=0.1) == "reverses"
+    assert decide(same, flipped, Estimate(-2.0, -2.1, -1.9), -2.0, signed=False, tolerance=0.1) == "changes"
+    # a flip of a value whose own interval reaches 0 is no reversal
+    weak = Estimate(0.05, -0.05, 0.15)
+    assert decide(weak, Estimate(-0.5, -0.6, -0.4), Estimate(-0.55, -0.7, -0.4), -0.55, signed=True,
+                  tolerance=0.1) == "changes"
+    assert decide(same, same, Estimate(0.3, -0.01, 0.6), 0.3, signed=False, tolerance=0.1) == "survives"
+    assert decide(same, same, Estimate(0.05, 0.04, 0.06), 0.05, signed=False, tolerance=0.1) == "survives"
+    assert decide(same, same, Estimate(0.2, 0.1, 0.3), 0.2, signed=False, tolerance=0.1) == "changes"
+    assert decide(Estimate(5.0), Estimate(5.0), Estimate(0.0), 0.0, signed=False, tolerance=0.1) == "survives"
+
+
+def test_resampled_percentiles_are_those_of_the_resamples():
+    rng = np.random.default_rng(4)
+    values = rng.normal(size=(300, 6))
+    values[:, 0] = np.round(values[:, 0], 1)  # ties
+    draws = rng.integers(0, 300, size=(25, 300))
+    counts = np.stack([np.bincount(d, minlength=300) for d in draws])
+    counts[0] = 0
+    counts[0, 7] = 300  # one trial drawn every time: the window misses, the whole column is summed
+    draws[0] = 7
+    expected = np.stack([np.percentile(values[d], (12.5, 50.0, 87.5), axis=0) for d in draws])
+    np.testing.assert_allclose(resampled_percentiles(values, counts, (12.5, 50.0, 87.5)), expected, rtol=0,
+                               atol=1e-14)
+
+
+def test_the_weighted_gev_fit_is_the_maximum_likelihood_fit_of_each_resample():
+    rng = np.random.default_rng(5)
+    sample = rng.gumbel(3.0, 0.5, size=800)
+    start = _mle(sample)
+    draws = rng.integers(0, 800, size=(6, 800))
+    counts = np.stack([np.bincount(d, minlength=800) for d in draws])
+    fitted = fit_gev_weighted(sample, counts, start)
+    for d, row in zip(draws, fitted):
+        reference = _mle(sample[d], start)
+        loglik = [np.sum(stats.genextreme.logpdf(sample[d], p[0], loc=p[1], scale=p[2])) for p in (row, reference)]
+        assert loglik[0] >= loglik[1] - 1e-6  # at least as good as SciPy's simplex
+        np.testing.assert_allclose(row, reference, atol=2e-3)
+
+
+def test_the_paired_interval_of_a_return_level_covers_the_true_difference():
+    periods, n = (100.0,), 400
+    covered = 0
+    for replicate in range(12):
+        rng = np.random.default_rng(100 + replicate)
+        base = motions(n_trials=n, n_time=4, seed=replicate)
+        maxima = {"a": rng.gumbel(3.0, 0.5, size=n), "b": rng.gumbel(3.2, 0.6, size=n)}
+        stores = {k: xr.Dataset({"surge_max": ("trial", v, {"units": "m"})}, coords={"trial": base["trial"].values})
+                  for k, v in maxima.items()}
+        table = findings(compare_studies(study("a", base, complete=False, extremes=stores["a"]),
+                                         study("b", base, complete=False, extremes=stores["b"]),
+                                         return_periods=periods, n_boot=100, stride=1))
+        y = -np.log(-np.log(1.0 - 1.0 / periods[0]))
+        truth = (3.2 + 0.6 * y) - (3.0 + 0.5 * y)
+        row = table.loc["surge.max.return_level_100"]
+        assert row["difference_low"] < row["difference"] < row["difference_high"]
+        covered += row["difference_low"] <= truth <= row["difference_high"]
+    assert covered >= 10
+
+
+def test_unpaired_studies_are_refused_by_compare_studies():
+    a = motions()
+    other_seeds = a.assign_coords(wind_seed=("trial", np.arange(200, dtype=np.uint64)))
+    with pytest.raises(FowtInputError, match="wind_seeds differ"):
+        compare_studies(study("a", a), study("b", other_seeds))
+    with pytest.raises(FowtInputError, match="different trials"):
+        compare_studies(study("a", a), study("b", motions(n_trials=199), complete=False))
+    with pytest.raises(FowtInputError, match="tolerance: -1"):
+        compare_studies(study("a", a), study("b", a), tolerance=-1)
+
+
+def test_missing_products_give_no_rows_for_their_group():
+    a = motions()
+    table = compare_studies(study("a", a), study("b", a, complete=False), **OPTIONS)
+    assert set(table["group"]) == {"bands", "heave_pitch"}
+    partial = compare_studies(study("a", a), study("b", a, attribution=None, verdicts=None), **OPTIONS)
+    assert set(partial["group"]) == {"bands", "extremes", "heave_pitch", "events"}
+
+
+def test_event_counts_at_the_top_k_cap_are_lower_bounds_without_interval():
+    a = motions()
+    table = findings(compare_studies(study("a", a, top_k=2), study("b", a, top_k=2), **OPTIONS))
+    capped, below = table.loc["events.long_correlated.count"], table.loc["events.wave_surge.count"]
+    assert capped["baseline"] == 4 and np.isnan(capped["difference_low"]) and "lower bound" in capped["statistic"]
+    assert below["baseline"] == 1 and below["difference_low"] == 0 and "paired bootstrap" in below["statistic"]
+
+
+def test_more_events_change_the_count_with_a_paired_interval():
+    a = motions()
+    more = pd.concat([events(), pd.DataFrame({"trial": np.arange(60, 80), "category": "long_correlated"})])
+    row = findings(compare_studies(study("a", a, top_k=50), study("b", a, events=more, top_k=50), **OPTIONS)).loc[
+        "events.long_correlated.count"]
+    assert row["difference"] == 20 and 0 < row["difference_low"] <= 20 <= row["difference_high"]
+    assert row["verdict"] == "changes"
+
+
+def test_attribution_shares_are_paired_over_the_sampled_trials():
+    a = motions()
+    swapped = population()
+    # waves drive the other study: swap the roles of the two re-runs, so wind − waves flips sign
+    for measure in MEASURES:
+        swapped[measure] = swapped[measure].isel(sample=[0, 2, 1]).assign_coords(
+            sample=["original", "same_wind", "same_waves"])
+    table = findings(compare_studies(study("a", a), study("b", a, attribution=swapped), **OPTIONS))
+    wind, waves = table.loc["attribution.max_surge.wind"], table.loc["attribution.max_surge.waves"]
+    np.testing.assert_allclose([wind["other"], waves["other"]], [waves["baseline"], wind["baseline"]], rtol=1e-12)
+    assert "paired bootstrap" in wind["statistic"]
+    assert table.loc["attribution.max_surge.wind_minus_waves", "verdict"] == "reverses"
+    unpaired = population().assign_coords(trial=np.arange(1, 121, 2))
+    stored = findings(compare_studies(study("a", a), study("b", a, attribution=unpaired), **OPTIONS))
+    row = stored.loc["attribution.max_surge.wind"]
+    assert "conservative" in row["statistic"] and row["difference_low"] == pytest.approx(-0.2)
+
+
+def test_compare_many_puts_every_study_against_the_baseline():
+    a = motions()
+    studies = [study("paper", a), study("corrected", a + 0.5), study("rosco", a * 1.2)]
+    table = compare_many(studies, "paper", **OPTIONS)
+    assert list(dict.fromkeys(table["study"])) == ["corrected", "rosco"]
+    assert (table["baseline_study"] == "paper").all()
+    with pytest.raises(FowtInputError, match="baseline 'nope'"):
+        compare_many(studies, "nope")
+    with pytest.raises(FowtInputError, match="repeat"):
+        compare_many([study("paper", a), study("paper", a)], "paper")

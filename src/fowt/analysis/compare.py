@@ -422,11 +422,13 @@ def _gev_terms(x: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, ...]:
 
 def _weighted_sums(parts: Sequence[np.ndarray], weights: np.ndarray) -> np.ndarray:
     """Σ_i w_i part_i per row, for each part; a sample a row does not draw counts 0 even where it is not finite."""
-    sums = np.stack([np.einsum("ij,ij->i", part, weights) for part in parts], axis=1)
-    bad = ~np.isfinite(sums).all(axis=1)
-    if bad.any():
-        drawn = weights[bad] > 0
-        sums[bad] = np.stack([np.where(drawn, part[bad] * weights[bad], 0.0).sum(axis=1) for part in parts], axis=1)
+    with np.errstate(invalid="ignore"):
+        sums = np.stack([np.einsum("ij,ij->i", part, weights) for part in parts], axis=1)
+        bad = ~np.isfinite(sums).all(axis=1)
+        if bad.any():
+            drawn = weights[bad] > 0
+            sums[bad] = np.stack([np.where(drawn, part[bad] * weights[bad], 0.0).sum(axis=1) for part in parts],
+                                 axis=1)
     return sums
 
 
