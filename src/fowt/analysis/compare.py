@@ -1,17 +1,25 @@
-"""Two studies of the same trials side by side: ensemble statistics and their paired differences.
+"""Studies of the same trials side by side: ensemble statistics, every finding, their paired differences.
 
 Studies that draw the same wind and wave streams for trial i (same ``seed_root``, same trials)
 differ only by what the user changed (a rotor table, a physics switch), so their difference is
 measured pairwise: a bootstrap over trials resamples the *same* trials in both studies.
 
-The statistics are those the paper's band figures show, per channel ``v`` (trial × time):
+:func:`compare_ensembles` (``fowt compare``) gives the band statistics of two ensembles, per
+channel ``v`` (trial × time):
 
 - ``median``: the time mean of the per-time median across trials, mean_t P50_t(v);
 - ``band_width``: the time mean of the 12.5–87.5 % band width, mean_t [P87.5_t(v) − P12.5_t(v)];
 - ``envelope``: the time mean of the per-time range across trials, mean_t [max_t(v) − min_t(v)].
 
 Each row gives both values, the relative difference (b − a)/|a| and its paired bootstrap
-interval. Compute only: the figure is :func:`fowt.figures.style.plot_comparison`.
+interval.
+
+:func:`compare_studies` (and :func:`compare_many`, several studies against one) compares every
+finding of the study from each study's products (:class:`StudyProducts`): the bands, the
+per-trial extremes and their GEV return levels, the heave–pitch r, the flagged events per
+category and the wind/wave attribution, each with a paired interval and a verdict (survives,
+changes or reverses; docs/comparison.md). Compute only: the figures are in
+:mod:`fowt.figures.compare`.
 """
 
 from __future__ import annotations
@@ -161,7 +169,8 @@ class StudyProducts:
         if not isinstance(self.name, str) or not self.name:
             raise FowtInputError(f"study name: {self.name!r} is not allowed; give a non-empty string")
         if not isinstance(self.ensemble, xr.Dataset):
-            raise FowtInputError(f"study {self.name}: ensemble is {type(self.ensemble).__name__}; give an xarray Dataset")
+            raise FowtInputError(f"study {self.name}: ensemble is {type(self.ensemble).__name__}; "
+                                 "give an xarray Dataset")
         if self.top_k is not None and (isinstance(self.top_k, bool) or not isinstance(self.top_k, (int, np.integer))
                                        or self.top_k < 1):
             raise FowtInputError(f"study {self.name}: top_k {self.top_k!r} is not allowed; use an integer >= 1 or None")
@@ -356,6 +365,10 @@ def _band_findings(pair: tuple[StudyProducts, StudyProducts], design: _Design, s
         if not all(channel in s.ensemble for s in pair):
             continue
         values = [np.asarray(s.ensemble[channel].transpose("trial", "time").values) for s in pair]
+        for study, v in zip(pair, values):
+            if not np.isfinite(v).all():
+                raise FowtInputError(f"compare: study {study.name}: {channel} has values that are not finite; "
+                                     "the band statistics need finite ones")
         thinned[channel] = tuple(v[:, ::stride].astype(np.float64) for v in values)
         points = [_band_point(v) for v in values]
         del values
@@ -606,7 +619,7 @@ def _event_findings(pair: tuple[StudyProducts, StudyProducts], design: _Design) 
         per_trial = [_per_trial_counts(s, category) for s in pair]
         totals = tuple(float(c.sum()) for c in per_trial)
         capped = any(cap is not None and total >= cap for cap, total in zip(caps, totals))
-        words = category.replace("_", "-", 1) if category.endswith("correlated") else category.replace("_", " ")
+        words = _category_words(category)
         statistic = _event_statistic(caps, capped, design)
         spec = _Spec(f"events.{category}.count", "events", f"Flagged {words} events", "1", statistic)
         if capped:
@@ -615,6 +628,12 @@ def _event_findings(pair: tuple[StudyProducts, StudyProducts], design: _Design) 
         else:
             rows.append(_paired_row(spec, totals, tuple(design.counts @ c for c in per_trial), abs(totals[0]), design))
     return rows
+
+
+def _category_words(category: str) -> str:
+    """``long_correlated`` → "long-correlated", ``wind_drop_surge`` → "wind-drop surge"."""
+    head, _, tail = category.rpartition("_")
+    return f"{head.replace('_', '-')}-{tail}" if tail == "correlated" else f"{head.replace('_', '-')} {tail}"
 
 
 def _event_statistic(caps: Sequence[int | None], capped: bool, design: _Design) -> str:
@@ -687,7 +706,8 @@ def _paired_share_rows(measure: str, arrays: list[np.ndarray], design: _Design) 
                         (draws[0][q], draws[1][q]), 1.0, design) for q in (*SHARES, "wind_minus_waves")]
 
 
-def _stored_share_rows(measure: str, pair: tuple[StudyProducts, StudyProducts], design: _Design) -> list[dict[str, Any]]:
+def _stored_share_rows(measure: str, pair: tuple[StudyProducts, StudyProducts],
+                       design: _Design) -> list[dict[str, Any]]:
     statistic = ("each study's stored share and interval (no paired per-trial data); the difference's interval is "
                  "the conservative [other low − baseline high, other high − baseline low]")
     rows = []
@@ -734,7 +754,7 @@ def _category_verdicts(pair: tuple[StudyProducts, StudyProducts], category: str)
 
 
 def _verdict_spec(category: str, key: str, sizes: list[int], same_events: bool, design: _Design) -> _Spec:
-    words = category.replace("_", " ")
+    words = _category_words(category)
     quantity = (f"Wind-dominant fraction of the re-run {words} events" if key == "wind_dominant"
                 else f"Mean S_wind \u2212 S_waves of the re-run {words} events")
     how = (f"the same {sizes[0]} events in both studies: paired bootstrap over them" if same_events else
