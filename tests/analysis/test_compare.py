@@ -337,3 +337,34 @@ def test_compare_many_puts_every_study_against_the_baseline():
         compare_many(studies, "nope")
     with pytest.raises(FowtInputError, match="repeat"):
         compare_many([study("paper", a), study("paper", a)], "paper")
+
+
+def test_the_point_values_are_the_studies_own_numbers():
+    from fowt.analysis.attribution import population_shares
+    from fowt.analysis.heave_pitch import binned_scatter
+
+    a, b = motions(), motions(seed=1)
+    table = findings(compare_studies(study("a", a), study("b", b), **OPTIONS))
+    bands = compare_ensembles(a, b, channels=("surge", "heave", "pitch"), n_boot=0).set_index(["channel", "statistic"])
+    for channel in ("surge", "heave", "pitch"):
+        for statistic in ("median", "band_width"):
+            assert table.loc[f"{channel}.{statistic}", "other"] == pytest.approx(bands.loc[(channel, statistic), "b"],
+                                                                                 rel=1e-12)
+    own_r = binned_scatter(b, "heave", "pitch", stride=OPTIONS["stride"]).attrs["pearson_r"]
+    assert table.loc["heave_pitch.r", "other"] == pytest.approx(own_r, rel=1e-10)
+    store = population()
+    runs = [store["max_surge"].sel(sample=s).to_series().to_frame("max_surge")
+            for s in ("original", "same_wind", "same_waves")]
+    shares = population_shares(*runs).set_index("quantity")["estimate"]
+    for quantity in ("wind", "waves", "interaction"):
+        assert table.loc[f"attribution.max_surge.{quantity}", "baseline"] == pytest.approx(shares[quantity], rel=1e-12)
+    assert table.loc["events.long_correlated.count", "baseline"] == 4
+    assert table.loc["attribution.long_correlated.wind_dominant", "baseline"] == 0.75
+
+
+def test_without_resamples_the_values_decide_the_verdicts():
+    a = motions()
+    table = compare_studies(study("a", a), study("b", a + 0.5), n_boot=0)
+    assert table[["difference_low", "difference_high", "baseline_low"]].isna().all().all()
+    verdicts = findings(table)["verdict"]
+    assert verdicts["surge.median"] == "changes" and verdicts["surge.band_width"] == "survives"

@@ -487,6 +487,8 @@ def fit_gev_weighted(x: np.ndarray, weights: np.ndarray, start: tuple[float, flo
     """
     weights = np.asarray(weights, dtype=np.float64)
     n_rows, n = weights.shape
+    if n_rows == 0:
+        return np.empty((0, 3))
     theta = np.tile([start[0], start[1], math.log(start[2])], (n_rows, 1))
     units = np.array([1.0, start[2], 1.0])
     uniform = np.full((1, n), weights.sum() / (n_rows * n))
@@ -681,7 +683,7 @@ def _attribution_findings(pair: tuple[StudyProducts, StudyProducts], design: _De
             pair[0].attribution["trial"].values, pair[1].attribution["trial"].values)
         if same_trials:
             rows += _paired_share_rows(measure, arrays, design)
-        elif all(measure in s.attribution["measure"].values for s in pair if "measure" in s.attribution.coords):
+        elif all("measure" in s.attribution.coords and measure in s.attribution["measure"].values for s in pair):
             rows += _stored_share_rows(measure, pair, design)
     return rows
 
