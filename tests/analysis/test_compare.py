@@ -96,10 +96,9 @@ from fowt.analysis.compare import (  # noqa: E402
     compare_many,
     compare_studies,
     decide,
-    fit_gev_weighted,
-    resampled_percentiles,
 )
 from fowt.analysis.extremes import _mle, trial_extremes  # noqa: E402
+from fowt.analysis.resampling import fit_gev_weighted, resampled_percentiles  # noqa: E402
 
 MEASURES = ("max_pitch_rate_envelope", "max_abs_pitch", "max_surge", "min_heave")
 QUANTITIES = ("wind", "waves", "interaction", "wind_total", "waves_total")
