@@ -367,3 +367,15 @@ def test_without_resamples_the_values_decide_the_verdicts():
     assert table[["difference_low", "difference_high", "baseline_low"]].isna().all().all()
     verdicts = findings(table)["verdict"]
     assert verdicts["surge.median"] == "changes" and verdicts["surge.band_width"] == "survives"
+
+
+def test_a_trial_without_an_extreme_is_left_out_of_both_mean_and_fit():
+    a = motions()
+    extremes = trial_extremes(a)
+    holed = extremes.copy(deep=True)
+    holed["surge_max"][3] = np.nan
+    table = findings(compare_studies(study("a", a, extremes=extremes), study("b", a, extremes=holed), **OPTIONS))
+    row = table.loc["surge.max.mean"]
+    expected = np.delete(extremes["surge_max"].values, 3).mean()
+    assert row["other"] == pytest.approx(expected, rel=1e-12) and np.isfinite(row["other_low"])
+    assert np.isfinite(table.loc["surge.max.return_level_100", "other_low"])

@@ -222,7 +222,7 @@ class _Design:
     """The paired bootstrap: the same resampled trials for both studies and every finding."""
 
     names: tuple[str, str]
-    draws: np.ndarray
+    #: how often each resample (row) draws each trial (column)
     counts: np.ndarray
     confidence: float
     tolerance: float
@@ -230,7 +230,7 @@ class _Design:
 
     @property
     def n_boot(self) -> int:
-        return int(self.draws.shape[0])
+        return int(self.counts.shape[0])
 
     def interval(self, point: float, draws: np.ndarray) -> Estimate:
         """The value with the percentile interval of its resampled values (NaN draws left out)."""
@@ -407,13 +407,16 @@ def _extreme_rows(variable: str, kind: str, samples: list[np.ndarray], units: st
     words = variable.replace("_", " ")
     paired = f"paired bootstrap over trials ({design.n_boot} resamples of the same trials in both studies)"
     prefix = f"{variable}.{kind}"
-    finite = [np.where(np.isfinite(s), s, 0.0) for s in samples]
-    means = [float(np.mean(s)) for s in samples]
+    # an all-NaN trial has no extreme: each study's finite trials, drawn as often as the resample draws them
+    finite = [np.isfinite(s) for s in samples]
+    means = [float(s[f].mean()) for s, f in zip(samples, finite)]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mean_draws = tuple(design.counts[:, f] @ s[f] / design.counts[:, f].sum(axis=1)
+                           for s, f in zip(samples, finite))
     rows = [_paired_row(_Spec(f"{prefix}.mean", "extremes", f"Mean per-trial {word} of {words}", units,
-                              f"mean over trials; {paired}"),
-                        tuple(means), tuple(design.counts @ s / s.size for s in finite), abs(means[0]), design)]
+                              f"mean over trials; {paired}"), tuple(means), mean_draws, abs(means[0]), design)]
     try:
-        fits = [_gev_draws(s[np.isfinite(s)], kind, design.counts[:, np.isfinite(s)], periods) for s in samples]
+        fits = [_gev_draws(s[f], kind, design.counts[:, f], periods) for s, f in zip(samples, finite)]
     except FowtInputError:
         return rows  # a sample without spread has no GEV (e.g. blade pitch at its limit)
     gev = f"GEV maximum likelihood; {paired}, both refitted on each resample"
@@ -608,7 +611,7 @@ def _design(pair: tuple[StudyProducts, StudyProducts], n_boot: int, confidence: 
     n = int(pair[0].ensemble.sizes["trial"])
     draws = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(0,))).integers(0, n, size=(n_boot, n))
     counts = np.stack([np.bincount(d, minlength=n) for d in draws]) if n_boot else np.zeros((0, n), dtype=np.int64)
-    return _Design((pair[0].name, pair[1].name), draws, counts, confidence, tolerance, seed)
+    return _Design((pair[0].name, pair[1].name), counts, confidence, tolerance, seed)
 
 
 def _check_options(return_periods: Sequence[float], n_boot: int, confidence: float, stride: int,

@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from fowt.analysis.compare import BAND_PERCENTILES, GROUPS, STATISTICS, STUDY_CHANNELS
+from fowt.analysis.compare import BAND_PERCENTILES, GROUPS, STATISTICS, STUDY_CHANNELS, VERDICTS
 from fowt.errors import FowtInputError
 from fowt.figures.style import COLORS, CYCLE, label, new_figure, save_figure, style
 
@@ -43,7 +43,7 @@ def plot_comparison(table: pd.DataFrame, path: str | os.PathLike) -> Path:
 
 
 #: One colour per verdict of :func:`fowt.analysis.compare.compare_studies`.
-VERDICT_COLORS: dict[str, str] = {"survives": "#2ca02c", "changes": "#ff7f0e", "reverses": "#d62728"}
+VERDICT_COLORS: dict[str, str] = dict(zip(VERDICTS, ("#2ca02c", "#ff7f0e", "#d62728")))
 
 
 def plot_study_bands(bands: Mapping[str, xr.Dataset], path: str | os.PathLike,
