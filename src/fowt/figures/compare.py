@@ -63,7 +63,8 @@ def plot_study_bands(bands: Mapping[str, xr.Dataset], path: str | os.PathLike,
         for ax, variable in zip(axes, variables):
             for k, (name, ds) in enumerate(bands.items()):
                 _draw_band(ax, ds, variable, name, CYCLE[k % len(CYCLE)])
-            ax.set_ylabel(label(next(iter(bands.values()))[variable], variable))
+            # the short name: the long CF names do not fit beside a 2-inch panel
+            ax.set_ylabel(label({"units": next(iter(bands.values()))[variable].attrs.get("units")}, variable))
         axes[0].legend(loc="upper right", ncols=min(4, 2 * len(bands)))
         axes[0].set_title("12.5\u201387.5 % bands (shaded) and medians across trials, per study")
         return save_figure(fig, path)
@@ -125,5 +126,5 @@ def _group_separators(ax: Any, rows: pd.DataFrame) -> None:
     for start in starts:
         if start:
             ax.axhline(start - 0.5, color="0.6", lw=0.5)
-        ax.annotate(str(rows["group"].iloc[start]), xy=(1.0, start - 0.4), xycoords=("axes fraction", "data"),
-                    ha="right", va="top", fontsize=6.5, color="0.35")
+        ax.annotate(str(rows["group"].iloc[start]), xy=(0.005, start - 0.45), xycoords=("axes fraction", "data"),
+                    ha="left", va="top", fontsize=6.5, color="0.35", style="italic")
