@@ -171,7 +171,7 @@ def test_a_study_against_itself_survives_everything_with_nothing_changed():
     np.testing.assert_array_equal(table[["difference", "difference_low", "difference_high"]].to_numpy(), 0.0)
     np.testing.assert_array_equal(table["baseline"], table["other"])
     expected = {"surge.median", "heave.band_width", "surge.max.return_level_1000", "heave.min.shape_xi",
-                "heave_pitch.r", "events.long_correlated.count", "attribution.max_pitch_rate_envelope.wind",
+                "heave.asymmetry.return_level_100", "heave_pitch.r", "events.long_correlated.count", "attribution.max_pitch_rate_envelope.wind",
                 "attribution.min_heave.wind_minus_waves", "attribution.long_correlated.wind_dominant"}
     assert expected <= set(table["finding"]) and table["finding"].is_unique
     assert all(s.endswith(": survives.") and "(paper) vs" in s for s in table["sentence"])
@@ -200,13 +200,18 @@ def test_a_shifted_study_moves_every_median_by_the_shift_and_changes_it():
 def test_heave_flipped_reverses_the_heave_pitch_correlation():
     a = motions()
     b = a.assign(heave=-a["heave"])
-    table = findings(compare_studies(study("a", a, complete=False), study("b", b, complete=False), **OPTIONS))
+    table = findings(compare_studies(study("a", a, complete=False, extremes=trial_extremes(a)),
+                                     study("b", b, complete=False, extremes=trial_extremes(b)), **OPTIONS))
     r = table.loc["heave_pitch.r"]
     np.testing.assert_allclose(r["other"], -r["baseline"], rtol=1e-9)
     assert r["baseline"] > 0.4 and r["baseline_low"] > 0 and r["other_high"] < 0
     assert r["verdict"] == "reverses" and r["sentence"].endswith(": reverses.")
     assert table.loc["heave.median", "verdict"] == "reverses"
     assert table.loc["pitch.median", "verdict"] == "survives"
+    # heave went further down than up; flipped, it goes further up: the ordering of the return levels flips
+    asymmetry = table.loc["heave.asymmetry.return_level_1000"]
+    assert asymmetry["baseline"] > 0 > asymmetry["other"] and asymmetry["verdict"] == "reverses"
+    assert table.loc["heave.max.return_level_1000", "verdict"] == "changes"
 
 
 def test_the_verdict_rule():

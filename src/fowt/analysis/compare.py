@@ -390,19 +390,26 @@ def _extreme_findings(pair: tuple[StudyProducts, StudyProducts], design: _Design
         trials = study.extremes["trial"].values if "trial" in study.extremes.coords else None
         if trials is None or not np.array_equal(trials, study.ensemble["trial"].values):
             raise FowtInputError(f"compare: study {study.name}: its extremes hold other trials than its ensemble")
-    rows = []
+    rows, levels = [], {}
     for variable, kind in EXTREMES:
         name = f"{variable}_{kind}"
         if not all(name in s.extremes for s in pair):
             continue
         samples = [np.asarray(s.extremes[name].values, dtype=np.float64) for s in pair]
-        rows += _extreme_rows(variable, kind, samples, str(pair[0].extremes[name].attrs.get("units", "")), design,
-                              periods)
+        units = str(pair[0].extremes[name].attrs.get("units", ""))
+        found, levels[(variable, kind)] = _extreme_rows(variable, kind, samples, units, design, periods)
+        rows += found
+    if levels.get(("heave", "min")) and levels.get(("heave", "max")):
+        rows += _asymmetry_rows(levels[("heave", "min")], levels[("heave", "max")], periods, design)
     return rows
 
 
+_Levels = tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
 def _extreme_rows(variable: str, kind: str, samples: list[np.ndarray], units: str, design: _Design,
-                  periods: np.ndarray) -> list[dict[str, Any]]:
+                  periods: np.ndarray) -> tuple[list[dict[str, Any]], _Levels | None]:
+    """The mean, ξ and return-level rows of one extreme, and both studies' (point, resampled) return levels."""
     word = "maximum" if kind == "max" else "minimum"
     words = variable.replace("_", " ")
     paired = f"paired bootstrap over trials ({design.n_boot} resamples of the same trials in both studies)"
@@ -418,7 +425,7 @@ def _extreme_rows(variable: str, kind: str, samples: list[np.ndarray], units: st
     try:
         fits = [_gev_draws(s[f], kind, design.counts[:, f], periods) for s, f in zip(samples, finite)]
     except FowtInputError:
-        return rows  # a sample without spread has no GEV (e.g. blade pitch at its limit)
+        return rows, None  # a sample without spread has no GEV (e.g. blade pitch at its limit)
     gev = f"GEV maximum likelihood; {paired}, both refitted on each resample"
     xi = _Spec(f"{prefix}.shape_xi", "extremes", f"GEV shape \u03be of the per-trial {word} of {words}", "1",
                gev, signed=True, scale_basis="1")
@@ -429,6 +436,22 @@ def _extreme_rows(variable: str, kind: str, samples: list[np.ndarray], units: st
                      f"Once-in-{period:g}-trials {word} of {words}", units, gev)
         point = (float(fits[0][0]["levels"][j]), float(fits[1][0]["levels"][j]))
         rows.append(_paired_row(spec, point, (fits[0][2][:, j], fits[1][2][:, j]), abs(point[0]), design))
+    return rows, tuple((fit[0]["levels"], fit[2]) for fit in fits)
+
+
+def _asymmetry_rows(minimum: _Levels, maximum: _Levels, periods: np.ndarray, design: _Design) -> list[dict[str, Any]]:
+    """Which way heave goes further once in N trials: −(its minimum's level) − its maximum's level
+    (m from the rest position; > 0: down further than up). Its sign is the ordering of the two levels."""
+    statistic = ("from the two GEV return levels of each study; paired bootstrap over trials "
+                 f"({design.n_boot} resamples, both extremes refitted on each)")
+    rows = []
+    for j, period in enumerate(periods):
+        spec = _Spec(f"heave.asymmetry.return_level_{period:g}", "extremes",
+                     f"Once-in-{period:g}-trials heave down minus up (\u2212minimum \u2212 maximum)", "m",
+                     statistic, signed=True)
+        point = tuple(float(-low[0][j] - high[0][j]) for low, high in zip(minimum, maximum))
+        draws = tuple(-low[1][:, j] - high[1][:, j] for low, high in zip(minimum, maximum))
+        rows.append(_paired_row(spec, point, draws, abs(point[0]), design))
     return rows
 
 
@@ -651,7 +674,8 @@ def compare_studies(
     - bands: ``<v>.median`` (mean_t P50_t, scale: the baseline's band width) and ``<v>.band_width``
       (mean_t [P87.5_t − P12.5_t]) of surge, heave and pitch;
     - extremes: ``<v>.<max|min>.mean`` (mean per-trial extreme), ``.shape_xi`` (GEV ξ) and
-      ``.return_level_<N>`` (once in N trials) of surge max, heave min and max, pitch max;
+      ``.return_level_<N>`` (once in N trials) of surge max, heave min and max, pitch max, and
+      ``heave.asymmetry.return_level_<N>`` (−min level − max level: the ordering of the two);
     - heave_pitch: ``heave_pitch.r``, Pearson r of the states pooled every ``stride``-th sample;
     - events: ``events.<category>.count``, the rows of events.csv (at most top_k);
     - attribution: ``attribution.<measure>.<wind|waves|interaction|wind_minus_waves>`` (population
@@ -663,10 +687,10 @@ def compare_studies(
     relative difference is the difference (and its interval) over ``scale``: |baseline|, the
     baseline's band width for medians, 1 for r, ξ and shares.
 
-    Verdict (:func:`decide`): **reverses** when a signed finding (median, r, ξ, wind − waves) has
-    opposite signs in the two studies with both studies' intervals and the difference's excluding
-    0; **survives** when the difference's interval contains 0 or |relative difference| <=
-    ``tolerance``; **changes** otherwise.
+    Verdict (:func:`decide`): **reverses** when a signed finding (median, r, ξ, heave asymmetry,
+    wind − waves) has opposite signs in the two studies with both studies' intervals and the
+    difference's excluding 0; **survives** when the difference's interval contains 0 or
+    |relative difference| <= ``tolerance``; **changes** otherwise.
 
     A product missing in either study gives no rows for its group. Different trials or seeds in
     the two ensembles are a :class:`FowtInputError`.
