@@ -443,7 +443,7 @@ def trial_measures(trajectories: xr.Dataset, envelope_window_s: float = Attribut
     return pd.DataFrame(out, index=pd.Index(np.asarray(trajectories[dim].values), name=dim))
 
 
-def _population_estimates(a: np.ndarray, w: np.ndarray, v: np.ndarray) -> dict[str, np.ndarray]:
+def population_estimates(a: np.ndarray, w: np.ndarray, v: np.ndarray) -> dict[str, np.ndarray]:
     """The estimators of the module docstring along the last axis (samples)."""
 
     def janon(y: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -484,8 +484,8 @@ def population_shares(original: pd.DataFrame, same_wind: pd.DataFrame, same_wave
         arrays = [np.asarray(t[measure], dtype=np.float64) for t in (a, w, v)]
         # a measure (or a resample of it) without variance has no shares: NaN, not a warning
         with np.errstate(invalid="ignore", divide="ignore"):
-            estimates = _population_estimates(*arrays)
-            resampled = _population_estimates(*(x[resample] for x in arrays))
+            estimates = population_estimates(*arrays)
+            resampled = population_estimates(*(x[resample] for x in arrays))
         for quantity, estimate in estimates.items():
             rows.append({"measure": measure, "quantity": quantity, "n_trials": len(index),
                          **_interval(float(estimate), resampled[quantity], rule.confidence)})

@@ -33,7 +33,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
-from fowt.analysis.attribution import POPULATION_MEASURES, _population_estimates
+from fowt.analysis.attribution import POPULATION_MEASURES, population_estimates
 from fowt.analysis.criteria import CATEGORIES
 from fowt.analysis.extremes import fit_gev, return_level
 from fowt.analysis.resampling import fit_gev_weighted, pair_sums, pooled_r, resampled_percentiles
@@ -529,7 +529,7 @@ def _stored_share(ds: xr.Dataset, measure: str, quantity: str) -> Estimate:
 def _share_values(arrays: np.ndarray, pick: np.ndarray | None = None) -> dict[str, np.ndarray]:
     original, wind, waves = arrays if pick is None else (a[pick] for a in arrays)
     with np.errstate(invalid="ignore", divide="ignore"):
-        shares = _population_estimates(original, wind, waves)
+        shares = population_estimates(original, wind, waves)
     return {**{q: shares[q] for q in SHARES}, "wind_minus_waves": shares["wind"] - shares["waves"]}
 
 
