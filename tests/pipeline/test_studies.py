@@ -12,7 +12,7 @@ import yaml
 
 from fowt import store
 from fowt.errors import FowtInputError
-from tests.pipeline.test_pipeline import REPO, override, planned_jobs, run
+from tests.pipeline.test_pipeline import REPO, planned_jobs, run
 
 TWO_STUDIES = {
     "studies": {
@@ -21,6 +21,13 @@ TWO_STUDIES = {
     },
     "comparison": {"baseline": "paper", "n_boot": 20},
 }
+
+
+def override(folder, name, values):
+    """A config file of ``values``, its studies in the order given."""
+    path = folder / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(values, sort_keys=False))
+    return path
 
 
 @pytest.fixture(scope="module")
@@ -43,7 +50,9 @@ def test_each_study_has_a_complete_results_folder_on_the_same_seeds(studies_run)
     hashes = {s["name"]: s["simulation_hash"] for s in manifest["studies"]}
     assert hashes["paper"] != hashes["corrected"]
     paper, corrected = (store.open_ensemble(results / name) for name in ("paper", "corrected"))
-    assert paper.attrs["simulation_hash"] == hashes["paper"] and corrected.attrs["simulation_hash"] == hashes["corrected"]
+    assert (paper.attrs["physics_preset"], corrected.attrs["physics_preset"]) == ("paper", "corrected")
+    for name in ("paper", "corrected"):
+        assert (results / name / "blocks" / hashes[name]).is_dir(), name
     for seed in ("wind_seed", "wave_seed"):
         np.testing.assert_array_equal(paper[seed].values, corrected[seed].values)
     # the same wind drives both; the physics differ
@@ -93,7 +102,7 @@ def test_changing_one_study_resimulates_only_it(studies_run, tmp_path):
 def test_changing_the_comparison_reruns_only_it(studies_run, tmp_path):
     workdir, _ = studies_run
     looser = override(tmp_path, "looser", {**TWO_STUDIES, "comparison": {**TWO_STUDIES["comparison"], "tolerance": 0.5}})
-    assert planned_jobs(workdir, extra_configs=(looser,)) == {"comparison": 1, "all": 1}
+    assert planned_jobs(workdir, extra_configs=(looser,)) == {"comparison": 1, "studies_catalog": 1, "all": 1}
 
 
 @pytest.mark.parametrize(("studies", "message"), [
