@@ -62,7 +62,7 @@ def display_window(row: int) -> tuple[float, float]:
     return max(0.0, start - pad), min(DURATION_S - SPIN_UP_S, end + pad)
 
 
-def _setup():
+def _setup(preset_name: str = "paper"):
     from fowt.analysis.reruns import SimulationSetup
     from fowt.inputs.environment import Environment
     from fowt.model.physics import preset
@@ -70,7 +70,7 @@ def _setup():
     from fowt.model.run import RunSettings
 
     run = RunSettings(duration_s=DURATION_S, spin_up_s=SPIN_UP_S, dt_s=0.05, output_dt_s=0.5)
-    return SimulationSetup(physics=preset("paper"), environment=Environment(), run=run, rotor_table=default_rotor_table(), root_seed=SEED_ROOT)
+    return SimulationSetup(physics=preset(preset_name), environment=Environment(), run=run, rotor_table=default_rotor_table(), root_seed=SEED_ROOT)
 
 
 def write_event_products(results: Path, setup) -> None:
@@ -88,8 +88,9 @@ def write_event_products(results: Path, setup) -> None:
     from fowt.pipeline.stages.events import SHARE_CF
 
     ensemble = store.open_ensemble(results)
+    kept = [i for i, row in enumerate(EVENT_ROWS) if row[0] in ensemble["trial"].values]  # a smaller ensemble: fewer events
     rows = []
-    for trial, category, rank, start, end in EVENT_ROWS:
+    for trial, category, rank, start, end in (EVENT_ROWS[i] for i in kept):
         rows.append({
             "trial": trial, "category": category, "rank": rank, "start_s": start, "end_s": end,
             "duration_s": end - start, "score": 1.0 + rank, "peak_surge_m": float(ensemble["surge"].sel(trial=trial).max()),
@@ -100,8 +101,8 @@ def write_event_products(results: Path, setup) -> None:
     table.to_csv(results / EVENT_PRODUCTS["events"], index=False)
 
     spectra, runs = [], []
-    for i in DETAILED_ROWS:
-        event = table.iloc[i].to_dict()
+    for i in (i for i in DETAILED_ROWS if i in kept):
+        event = table.iloc[kept.index(i)].to_dict()
         calm = (0.0, 30.0) if event["start_s"] > 40 else (110.0, 140.0)
         ds = event_spectra(event, setup, calm_window=calm, max_frequency_hz=0.25)
         # as `fowt spectra-store` gathers them: frequency(event, bin), NaN-padded
@@ -137,7 +138,7 @@ def write_event_products(results: Path, setup) -> None:
     store.write_dataset(reruns, results / EVENT_PRODUCTS["reruns"])
 
 
-def build_catalog(results: Path, *, with_events: bool = True) -> Path:
+def build_catalog(results: Path, *, with_events: bool = True, preset_name: str = "paper") -> Path:
     """The catalog of ``results`` (fowt.pipeline.catalog's writer, with the event products when fowt.pipeline.catalog lacks them)."""
     products = tuple(p for p in fcatalog.PRODUCTS if p[0] not in EVENT_PRODUCTS)
     if with_events:
@@ -146,19 +147,20 @@ def build_catalog(results: Path, *, with_events: bool = True) -> Path:
     fcatalog.PRODUCTS = products
     try:
         return fcatalog.build_catalog(
-            results, results / "catalog" / "catalog.json", study={"n_trials": N_TRIALS, "preset": "paper", "simulation_hash": SIMULATION_HASH}
+            results, results / "catalog" / "catalog.json", study={"n_trials": N_TRIALS, "preset": preset_name, "simulation_hash": SIMULATION_HASH}
         )
     finally:
         fcatalog.PRODUCTS = saved
 
 
-def make_results(results: Path, *, n_trials: int = N_TRIALS, block: int = BLOCK) -> Path:
-    """Simulate ``n_trials`` short trials and write a complete results folder with its catalog."""
+def make_results(results: Path, *, n_trials: int = N_TRIALS, block: int = BLOCK, preset_name: str = "paper") -> Path:
+    """Simulate ``n_trials`` short trials of physics preset ``preset_name`` and write a complete
+    results folder with its catalog."""
     from fowt.analysis.bands import compute_bands
     from fowt.analysis.distributions import compute_distributions
     from fowt.simulate import simulate_trials
 
-    setup = _setup()
+    setup = _setup(preset_name)
     blocks = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # the bundled rotor table is coarse: noted, not tested here
@@ -176,7 +178,7 @@ def make_results(results: Path, *, n_trials: int = N_TRIALS, block: int = BLOCK)
         store.write_dataset(compute_bands(ensemble), results / "bands.zarr", attrs={"product": "bands"})
         store.write_dataset(compute_distributions(ensemble, bins=10, stride=4), results / "distributions.zarr", attrs={"product": "distributions"})
         write_event_products(results, setup)
-    build_catalog(results)
+    build_catalog(results, preset_name=preset_name)
     return results
 
 

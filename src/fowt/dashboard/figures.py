@@ -40,6 +40,8 @@ from fowt.dashboard.data import Results
 from fowt.palette import COLORS
 
 PANEL_HEIGHT = 135
+#: The trajectory's colour in each study shown side by side: the shown study's, the compared one's.
+STUDY_COLORS: tuple[str, str] = (COLORS["trajectory"], "#ff7f0e")
 EVENT_PANEL_HEIGHT = 115
 TOOLS = "xpan,xbox_zoom,xwheel_zoom,reset,save"
 
@@ -97,17 +99,23 @@ def channel_figure(
     prefix: str = "",
     height: int = PANEL_HEIGHT,
     window: tuple[float, float] | None = None,
+    title: str | None = None,
+    trajectory_color: str = COLORS["trajectory"],
+    y_range: Any = None,
 ) -> tuple[Any, Any]:
     """One channel's panel: bands, median, envelope (static) and a trajectory line.
 
     Everything is in one source named ``{prefix}trajectory-{name}`` (columns ``time``, the band
     columns of :func:`band_source_data` and ``value``, the trial; its ``tags`` hold the trial
     number shown, -1 before any): switching trial replaces the ``value`` column only. Glyphs
-    are added without selection/hover variants, which keeps the page small. Returns
-    ``(figure, source)``.
+    are added without selection/hover variants, which keeps the page small. ``title`` defaults
+    to the channel's label; a ``y_range`` shared with another panel puts both on one scale.
+    Returns ``(figure, source)``.
     """
     bands = (results.bands() or {}).get(name)
-    fig = _panel_figure(x_range, height, results.label(name), name=f"{prefix}figure-{name}")
+    fig = _panel_figure(x_range, height, title or results.label(name), name=f"{prefix}figure-{name}")
+    if y_range is not None:
+        fig.y_range = y_range
     data = band_source_data(results.time, bands, window)
     data["value"] = np.full(data["time"].size, np.nan, dtype=np.float32)
     source = ColumnDataSource(data, name=f"{prefix}trajectory-{name}", tags=[-1])
@@ -119,12 +127,16 @@ def channel_figure(
     for env in ("min", "max"):
         if env in data:
             fig.add_glyph(source, Line(x="time", y=env, line_color=COLORS["envelope"], line_width=0.6))
-    fig.add_glyph(source, Line(x="time", y="value", line_color=COLORS["trajectory"], line_width=0.9))
+    fig.add_glyph(source, Line(x="time", y="value", line_color=trajectory_color, line_width=0.9))
     return fig, source
 
 
-def legend_html(results: Results, trial_label: str = "trial") -> str:
-    """The bands' legend as one line of HTML (drawn once above the stack, not in every panel)."""
+def legend_html(results: Results, trial_label: str | Sequence[tuple[str, str]] = "trial") -> str:
+    """The bands' legend as one line of HTML (drawn once above the stack, not in every panel).
+
+    ``trial_label``: the trajectory's label, or ``(label, colour)`` pairs when several
+    trajectories are drawn (one per study).
+    """
     bands = results.bands() or {}
     present = set().union(*(set(v) for v in bands.values())) if bands else set()
 
@@ -144,19 +156,29 @@ def legend_html(results: Results, trial_label: str = "trial") -> str:
         items.append(swatch(COLORS["median"], "median", line=True))
     if {"min", "max"} & present:
         items.append(swatch(COLORS["envelope"], "min / max over trials", line=True))
-    items.append(swatch(COLORS["trajectory"], trial_label, line=True))
+    lines = [(trial_label, COLORS["trajectory"])] if isinstance(trial_label, str) else list(trial_label)
+    items += [swatch(color, label, line=True) for label, color in lines]
     return '<div style="font-size:12px">' + "".join(items) + "</div>"
 
 
 def stack(figures: Sequence[Any], time_label: str = "time [s]") -> Any:
     """Figures in one column with one toolbar; only the last shows the time axis labels."""
-    for i, fig in enumerate(figures):
-        last = i == len(figures) - 1
-        fig.xaxis.major_label_text_font_size = "7.5pt" if last else "0pt"
-        fig.xaxis.axis_label = time_label if last else None
-        fig.min_border_bottom = 30 if last else 4
+    return stack_rows([[f] for f in figures], time_label)
+
+
+def stack_rows(rows: Sequence[Sequence[Any]], time_label: str = "time [s]") -> Any:
+    """Rows of figures (None: an empty cell) on one time axis with one toolbar; only the
+    last row shows the time axis labels."""
+    for i, figures in enumerate(rows):
+        last = i == len(rows) - 1
+        for fig in figures:
+            if fig is None:
+                continue
+            fig.xaxis.major_label_text_font_size = "7.5pt" if last else "0pt"
+            fig.xaxis.axis_label = time_label if last else None
+            fig.min_border_bottom = 30 if last else 4
     return gridplot(
-        [[f] for f in figures], merge_tools=True, toolbar_location="right", sizing_mode="stretch_width"
+        [list(figures) for figures in rows], merge_tools=True, toolbar_location="right", sizing_mode="stretch_width"
     )
 
 

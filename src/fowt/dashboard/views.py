@@ -12,12 +12,14 @@ traceback.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import os
 import threading
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
+from urllib.parse import urlencode
 
 import numpy as np
 import panel as pn
@@ -34,6 +36,7 @@ from fowt.dashboard.data import (
     verdict_markdown,
 )
 from fowt.dashboard.figures import (
+    STUDY_COLORS,
     channel_figure,
     distribution_caption,
     distribution_grid,
@@ -46,24 +49,45 @@ from fowt.dashboard.figures import (
     shares_figure,
     spectra_figure,
     stack,
+    stack_rows,
     time_axis_label,
 )
 from fowt.dashboard.state import DashboardState
+from fowt.dashboard.studies import COMPARISON_DIR, MANIFEST_NAME, StudySet, read_studies
 from fowt.pipeline import products
 
 log = logging.getLogger(__name__)
 
 
-class TrajectoryView:
-    """The trajectory browser: one panel per chosen channel on a shared, zoomable time axis."""
+@dataclasses.dataclass(frozen=True)
+class Comparison:
+    """A second study drawn beside the shown one in the trajectory browser: the names of both, the other's results."""
 
-    def __init__(self, results: Results, state: DashboardState):
+    shown: str
+    other: str
+    results: Results
+
+
+class TrajectoryView:
+    """The trajectory browser: one panel per chosen channel on a shared, zoomable time axis.
+
+    With a :class:`Comparison`, each row holds the channel in both studies, each against its
+    own study's bands, on one time axis and one value axis per channel (the trajectory in one
+    colour per study, :data:`~fowt.dashboard.figures.STUDY_COLORS`); the compared panels'
+    sources are named ``compare-trajectory-{channel}``.
+    """
+
+    def __init__(self, results: Results, state: DashboardState, comparison: Comparison | None = None):
         self.results = results
         self.state = state
+        self.comparison = comparison
         t0, t1 = state.full_window
         self.x_range = Range1d(*state.window, bounds=(t0, t1), name="time-range")
         self.figures: dict[str, Any] = {}
         self.sources: dict[str, Any] = {}
+        self.compare_figures: dict[str, Any] = {}
+        self.compare_sources: dict[str, Any] = {}
+        self.caption = pn.pane.Markdown("", name="pairing-caption", sizing_mode="stretch_width", visible=comparison is not None)
         self.pane = pn.pane.Bokeh(self._layout(), sizing_mode="stretch_width")
         self.draw_trial()
         state.param.watch(lambda e: self.draw_trial(), "trial")
@@ -72,12 +96,29 @@ class TrajectoryView:
 
     def _figure_for(self, name: str) -> Any:
         if name not in self.figures:
-            fig, source = channel_figure(self.results, name, self.x_range)
+            title = f"{self.results.label(name)} · {self.comparison.shown}" if self.comparison else None
+            fig, source = channel_figure(self.results, name, self.x_range, title=title)
             self.figures[name], self.sources[name] = fig, source
         return self.figures[name]
 
+    def _compare_figure_for(self, name: str) -> Any:
+        """The channel's panel in the compared study (None if that study lacks it), on the shown panel's axes."""
+        other = self.comparison.results
+        if name not in other.channels:
+            return None
+        if name not in self.compare_figures:
+            fig, source = channel_figure(
+                other, name, self.x_range, prefix="compare-", title=f"{other.label(name)} · {self.comparison.other}",
+                trajectory_color=STUDY_COLORS[1], y_range=self._figure_for(name).y_range,
+            )
+            self.compare_figures[name], self.compare_sources[name] = fig, source
+        return self.compare_figures[name]
+
     def _layout(self) -> Any:
-        return stack([self._figure_for(name) for name in self.state.channels], time_axis_label(self.results))
+        if self.comparison is None:
+            return stack([self._figure_for(name) for name in self.state.channels], time_axis_label(self.results))
+        rows = [[self._figure_for(name), self._compare_figure_for(name)] for name in self.state.channels]
+        return stack_rows(rows, time_axis_label(self.results))
 
     def _relayout(self) -> None:
         self.pane.object = self._layout()
@@ -88,16 +129,52 @@ class TrajectoryView:
         self.x_range.update(start=lo, end=hi)
 
     def draw_trial(self, force: bool = False) -> None:
-        """Put the state's trial into the trajectory sources of the shown channels."""
+        """Put the state's trial into the trajectory sources of the shown channels (in both studies)."""
         trial = self.state.trial
-        names = [n for n in self.state.channels if n in self.sources]
-        data = self.results.trajectory(trial, names)
         with pn.io.hold():
-            for name in names:
-                source = self.sources[name]
-                if force or source.tags != [trial]:
-                    source.data["value"] = data[name]
-                    source.tags = [trial]
+            _fill_sources(self.results, self.sources, self.state.channels, trial, force)
+            if self.comparison is not None:
+                _fill_sources(self.comparison.results, self.compare_sources, self.state.channels, trial, force)
+                self.caption.object = pairing_caption(self.results, self.comparison, trial)
+
+
+def _fill_sources(results: Results, sources: Mapping[str, Any], channels: Sequence[str], trial: int, force: bool) -> None:
+    """Trial ``trial`` of ``results`` into the ``value`` column of ``sources`` (tagged with it);
+    a trial not in that ensemble empties the line (tag -1)."""
+    names = [n for n in channels if n in sources]
+    data = results.trajectory(trial, names) if results.has_trial(trial) else None
+    tag = trial if data is not None else -1
+    for name in names:
+        source = sources[name]
+        if force or source.tags != [tag]:
+            source.data["value"] = data[name] if data is not None else np.full(source.data["time"].size, np.nan, dtype=np.float32)
+            source.tags = [tag]
+
+
+def pairing_caption(results: Results, comparison: Comparison, trial: int) -> str:
+    """What the two columns of the compared trajectories share: the trial's wind and wave seeds.
+
+    The studies of one manifest draw the same seeds for trial *i*; the seeds the ensembles
+    record are compared all the same, and a difference is said.
+    """
+    other = comparison.results
+    shown, compared = f"**{comparison.shown}**", f"**{comparison.other}**"
+    if not other.has_trial(trial):
+        lo, hi = int(other.trials.min()), int(other.trials.max())
+        return (f"Trial {trial} is not in {compared}'s ensemble (trials {lo}–{hi}): its panels show only "
+                f"{compared}'s bands. Choose a trial from {lo} to {hi} to see it in both studies.")
+    seeds, other_seeds = results.trial_seeds(trial), other.trial_seeds(trial)
+    if seeds and other_seeds and seeds != other_seeds:
+        return (f"**The studies are not paired at trial {trial}:** {shown} has {_seed_text(seeds)}, {compared} has "
+                f"{_seed_text(other_seeds)}; the two columns do not see the same wind and waves.")
+    known = f" ({_seed_text(seeds)})" if seeds else ""
+    return (f"Trials are paired: trial {trial} is the same wind and the same waves in {shown} (left) and "
+            f"{compared} (right){known}, so the columns differ by the models alone. "
+            "Each panel's bands are its own study's ensemble; the two panels of a row share their axes.")
+
+
+def _seed_text(seeds: Mapping[str, int]) -> str:
+    return ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in seeds.items())
 
 
 class EventsView:
@@ -415,12 +492,25 @@ def error_page(message: str, results: str | os.PathLike | None = None) -> Any:
 class Dashboard:
     """The whole page for one session: controls, tabs and the views behind them."""
 
-    def __init__(self, results: Results, *, trial: int | None = None):
+    def __init__(
+        self,
+        results: Results,
+        *,
+        trial: Any = None,
+        channels: Sequence[str] | None = None,
+        window: tuple[float, float] | None = None,
+        tab: int = 0,
+        comparison: Comparison | None = None,
+    ):
         self.results = results
         self.state = DashboardState(results)
+        if channels is not None:
+            self.state.set_channels(channels)
+        if window is not None:
+            self.state.set_window(*window)
         if trial is not None:
             self.state.set_trial(trial)
-        self.trajectories = TrajectoryView(results, self.state)
+        self.trajectories = TrajectoryView(results, self.state, comparison)
         self.events = EventsView(results, self.state)
         self.distributions = DistributionsView(results)
         self.message = pn.pane.Alert(self.state.message, alert_type="warning", visible=bool(self.state.message), name="message",
@@ -457,7 +547,7 @@ class Dashboard:
             width=300,
         )
         self.tabs = pn.Tabs(
-            ("Trajectories", pn.Row(controls, pn.Column(*notes, pn.pane.HTML(legend_html(results), name="legend"), self.trajectories.pane, sizing_mode="stretch_width"), sizing_mode="stretch_width")),
+            ("Trajectories", pn.Row(controls, pn.Column(*notes, *self._comparison_notes(comparison), pn.pane.HTML(self._legend(comparison), name="legend"), self.trajectories.caption, self.trajectories.pane, sizing_mode="stretch_width"), sizing_mode="stretch_width")),
             ("Events", self.events.panel),
             ("Distributions", self.distributions.panel),
             ("Products", pn.pane.Markdown(products_markdown(results), name="products")),
@@ -466,6 +556,7 @@ class Dashboard:
             name="tabs",
         )
         self.tabs.param.watch(self._on_tab, "active")
+        self.tabs.active = tab
         self.layout = pn.Column(
             pn.pane.Markdown(f"# fowt: trajectories against the ensemble\n{study_summary(results)}", name="header"),
             self.message,
@@ -473,6 +564,24 @@ class Dashboard:
             sizing_mode="stretch_width",
             name="dashboard",
         )
+
+    def _legend(self, comparison: Comparison | None) -> str:
+        if comparison is None:
+            return legend_html(self.results)
+        return legend_html(self.results, [(f"trial in {comparison.shown}", STUDY_COLORS[0]),
+                                          (f"trial in {comparison.other}", STUDY_COLORS[1])])
+
+    @staticmethod
+    def _comparison_notes(comparison: Comparison | None) -> list[Any]:
+        """The compared study's missing or stale bands, which its panels are then drawn without."""
+        problem = comparison.results.bands_problem() if comparison is not None else None
+        if problem is None:
+            return []
+        return [pn.pane.Alert(f"{comparison.other}: {problem.markdown()}", alert_type="warning", name="compare-bands-missing")]
+
+    def say(self, text: str) -> None:
+        """Add ``text`` to the page's message (after what it already says)."""
+        self.state.message = " ".join(part for part in (self.state.message, text) if part)
 
     # -- wiring ----------------------------------------------------------------------------------
 
@@ -488,11 +597,7 @@ class Dashboard:
         if tuple(self.window_slider.value) != tuple(self.state.window):
             self.window_slider.value = tuple(self.state.window)
         self.trial_info.object = self._trial_info()
-        if pn.state.location is not None and pn.state.curdoc is not None:
-            try:
-                pn.state.location.update_query(trial=self.state.trial)
-            except Exception:  # the URL is a convenience; never break the page for it
-                log.debug("could not update the URL", exc_info=True)
+        update_url(trial=self.state.trial)
 
     def _show_message(self, event: Any) -> None:
         self.message.object = event.new
@@ -520,14 +625,167 @@ class Dashboard:
         return self.layout
 
 
-def build_app(results: str | os.PathLike | None = None, *, trial: Any = None) -> Any:
-    """The dashboard of ``results`` (a folder), or a page saying what is missing. Never raises."""
+#: The "Compare with" selector's value for no second study.
+NO_COMPARISON = ""
+
+
+class StudiesPage:
+    """A multi-study results folder (``studies.json``): the study selectors above the chosen study's page.
+
+    *Study* switches every tab to that study's folder; *Compare with* draws the same trial in a
+    second study beside it (:class:`Comparison`). Each switch builds the study's
+    :class:`Dashboard` anew (keeping the trial, channels, window and tab) from the shared
+    :class:`~fowt.dashboard.data.Results` of :func:`open_results`: no store is reopened, and
+    switching trial within a study stays what it was. A study that cannot be shown leaves the
+    page as it was and says why.
+    """
+
+    def __init__(self, studies: StudySet, *, study: str | None = None, compare: str | None = None, trial: Any = None):
+        self.studies = studies
+        self.study = ""
+        self.compare = NO_COMPARISON
+        self.dashboard: Dashboard | None = None
+        self.message = pn.pane.Alert("", alert_type="warning", visible=False, name="study-message", sizing_mode="stretch_width")
+        self.study_select = pn.widgets.Select(name="Study", options=studies.names, value=studies.baseline, width=200)
+        self.compare_select = pn.widgets.Select(name="Compare with", options={"none": NO_COMPARISON, **{n: n for n in studies.names}},
+                                                value=NO_COMPARISON, width=200)
+        self.description = pn.pane.Markdown("", name="study-description", sizing_mode="stretch_width")
+        self.body = pn.Column(sizing_mode="stretch_width", name="study-body")
+        notes = []
+        if study is not None and study not in studies.names:
+            notes.append(f"{self._unknown(study)} Showing the baseline, {studies.baseline}.")
+            study = None
+        if compare is not None and compare not in studies.names:
+            notes.append(f"{self._unknown(compare)} Comparing with none.")
+            compare = None
+        self.select(study or studies.baseline, compare or NO_COMPARISON, trial=trial)
+        if notes:
+            self._say(" ".join(part for part in (*notes, self.message.object) if part))
+        self.study_select.param.watch(lambda e: e.new != self.study and self._choose_study(e.new), "value")
+        self.compare_select.param.watch(lambda e: e.new != self.compare and self.select(self.study, e.new), "value")
+        self.layout = pn.Column(
+            pn.Row(self.study_select, self.compare_select, self.description, sizing_mode="stretch_width"),
+            self.message,
+            self.body,
+            sizing_mode="stretch_width",
+            name="studies-page",
+        )
+
+    def _choose_study(self, name: str) -> bool:
+        """Show study ``name``; choosing the compared study swaps the two."""
+        return self.select(name, self.study if name == self.compare else self.compare)
+
+    def _unknown(self, name: str) -> str:
+        try:
+            self.studies.study(name)
+        except DashboardError as exc:
+            return str(exc)
+        return ""
+
+    def select(self, study: str, compare: str = NO_COMPARISON, *, trial: Any = None) -> bool:
+        """Show ``study``, compared with study ``compare`` (:data:`NO_COMPARISON`: none).
+
+        A study that cannot be opened leaves the page as it was (its error page if nothing was
+        shown yet) and says why; so does comparing a study with itself.
+        """
+        if compare == study:
+            self._say(f"{study} is the study shown; compare it with another study.")
+            self._sync_selectors()
+            return False
+        try:
+            results = self._open(study)
+            comparison = Comparison(study, compare, self._open(compare)) if compare != NO_COMPARISON else None
+        except DashboardError as exc:
+            return self._refuse(study, str(exc))
+        self._say("")
+        self.dashboard = Dashboard(results, comparison=comparison, **self._carried(trial))
+        self.study, self.compare = study, compare
+        self.body.objects = [self.dashboard.layout]
+        self.description.object = self._description()
+        self._sync_selectors()
+        update_url(**self.query())
+        return True
+
+    def _open(self, name: str) -> Results:
+        """The shared results of study ``name`` (DashboardError naming the study if they cannot be opened)."""
+        study = self.studies.study(name)
+        try:
+            return open_results(study.path)
+        except DashboardError as exc:
+            raise DashboardError(f"Study {name!r} cannot be shown. {exc}") from None
+
+    def _refuse(self, study: str, why: str) -> bool:
+        self._say(why)
+        if self.dashboard is None:  # nothing shown yet: the study's error page, the selectors still usable
+            self.study = study
+            self.body.objects = [error_page(why, self.studies.study(study).path)]
+        self._sync_selectors()
+        return False
+
+    def _carried(self, trial: Any) -> dict[str, Any]:
+        """What the new study's page keeps of the page it replaces: trial, channels, window, tab."""
+        if self.dashboard is None:
+            return {"trial": trial}
+        state = self.dashboard.state
+        return {"trial": state.trial if trial is None else trial, "channels": list(state.channels),
+                "window": tuple(state.window), "tab": self.dashboard.tabs.active}
+
+    def query(self) -> dict[str, Any]:
+        """The URL's query parameters of what is shown (``compare`` None: removed)."""
+        trial = self.dashboard.state.trial if self.dashboard is not None else None
+        return {"study": self.study, "compare": self.compare or None, "trial": trial}
+
+    def _description(self) -> str:
+        text = " · ".join(self._study_line(name) for name in (self.study, self.compare) if name)
+        files = self.studies.comparison_files()
+        if files:
+            text += f"  \nComparison products in `{self.studies.root / COMPARISON_DIR}`: " + ", ".join(f"`{f}`" for f in files)
+        return text
+
+    def _study_line(self, name: str) -> str:
+        study = self.studies.study(name)
+        role = " (baseline)" if name == self.studies.baseline else ""
+        return f"**{name}**{role}" + (f": {study.description}" if study.description else "")
+
+    def _say(self, text: str) -> None:
+        self.message.object = text
+        self.message.visible = bool(text)
+
+    def _sync_selectors(self) -> None:
+        self.study_select.value = self.study
+        self.compare_select.value = self.compare
+
+
+def update_url(**values: Any) -> None:
+    """Set the page URL's query parameters (None removes one); outside a served page, nothing."""
+    if pn.state.location is None or pn.state.curdoc is None:
+        return
+    try:
+        query = {**pn.state.location.query_params, **values}
+        pn.state.location.search = "?" + urlencode({k: v for k, v in query.items() if v is not None})
+    except Exception:  # the URL is a convenience; never break the page for it
+        log.debug("could not update the URL", exc_info=True)
+
+
+def build_app(results: str | os.PathLike | None = None, *, trial: Any = None, study: str | None = None,
+              compare: str | None = None) -> Any:
+    """The dashboard of ``results`` (a folder), or a page saying what is missing. Never raises.
+
+    A folder with a ``studies.json`` gives the :class:`StudiesPage` (showing ``study``, default
+    the baseline, compared with ``compare``); a single results folder the :class:`Dashboard`,
+    where a ``study`` or ``compare`` is a message.
+    """
     pn.extension("tabulator", notifications=False)
     if results is None:
         results = default_results_dir()
     try:
-        opened = open_results(results)
-        return Dashboard(opened, trial=trial).layout
+        studies = read_studies(results)
+        if studies.is_multi:
+            return StudiesPage(studies, study=study, compare=compare, trial=trial).layout
+        dashboard = Dashboard(open_results(results), trial=trial)
+        if study is not None or compare is not None:
+            dashboard.say(f"This results folder holds one study (no {MANIFEST_NAME}): the URL's study and compare are ignored.")
+        return dashboard.layout
     except DashboardError as exc:
         return error_page(str(exc), results)
     except Exception as exc:  # never a traceback in the page; the log has it
@@ -537,23 +795,29 @@ def build_app(results: str | os.PathLike | None = None, *, trial: Any = None) ->
 
 def servable_page(argv: Sequence[str] = ()) -> None:
     """Mark the dashboard of ``argv[0]`` (default ``./results``) servable: the body of a ``panel serve`` script."""
-    build_app(default_results_dir(argv), trial=trial_from_query(pn.state.session_args)).servable(title="fowt dashboard")
+    args = pn.state.session_args
+    build_app(default_results_dir(argv), trial=trial_from_query(args), study=text_from_query(args, "study"),
+              compare=text_from_query(args, "compare")).servable(title="fowt dashboard")
 
 
-def trial_from_query(args: Mapping[str, Any]) -> int | str | None:
-    """The ``?trial=N`` of the page's URL as an int; other text as it is (the page says it is no trial); None if absent."""
-    values = args.get("trial") if args else None
+def text_from_query(args: Mapping[str, Any], key: str) -> str | None:
+    """The URL's ``?key=…`` as text (stripped; bytes decoded), None if absent or empty."""
+    values = args.get(key) if args else None
     if not values:
         return None
     raw = values[0] if isinstance(values, (list, tuple)) else values
     if isinstance(raw, bytes):
         raw = raw.decode("utf-8", "replace")
-    raw = str(raw).strip()
-    if not raw:
-        return None
-    if not raw.lstrip("-").isdigit() or len(raw) > 12:
+    return str(raw).strip() or None
+
+
+def trial_from_query(args: Mapping[str, Any]) -> int | str | None:
+    """The ``?trial=N`` of the page's URL as an int; other text as it is (the page says it is no trial); None if absent."""
+    raw = text_from_query(args, "trial")
+    if raw is None or not raw.lstrip("-").isdigit() or len(raw) > 12:
         return raw
     return int(raw)
 
 
-__all__ = ["Dashboard", "build_app", "error_page", "servable_page", "trial_from_query"]
+__all__ = ["Comparison", "Dashboard", "StudiesPage", "build_app", "error_page", "servable_page", "text_from_query",
+           "trial_from_query"]
