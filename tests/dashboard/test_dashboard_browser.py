@@ -4,7 +4,9 @@
 - choosing a trial redraws every panel with that trial's data (read back from the Bokeh
   document in the page and compared with the store);
 - choosing an event row navigates to it (its trial and window, in both tabs);
-- the distributions tab draws; a missing results folder gives a page that says what is missing.
+- the distributions tab draws; a missing results folder gives a page that says what is missing;
+- a multi-study folder (``studies.json``): ``?study=&compare=&trial=`` opens that trial in two
+  studies side by side, and choosing a study switches the panels and the URL.
 
 Screenshots go to ``tests/artifacts/`` (gitignored). Needs ``/usr/bin/chromium`` (``.ci/run``
 installs it; ``apt-get install chromium``); skipped otherwise.
@@ -37,6 +39,7 @@ pytest.importorskip("panel", reason="needs panel (pip install -e '.[dashboard]')
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from test_dashboard import EVENT_ROWS, display_window, make_results
+from test_dashboard_studies import make_studies
 
 from fowt import store
 from fowt.dashboard import server as dashboard_server
@@ -54,6 +57,17 @@ RENDERED = """([prefix, trial]) => {
 VALUES = """([name]) => {
   const m = Bokeh.documents[0].get_model_by_name(name);
   return m === null ? null : {tags: m.tags, value: Array.from(m.data.value, v => (Number.isNaN(v) ? null : v)), time: Array.from(m.data.time)};
+}"""
+
+# True once the URL's `key` is `value` and the page holds one model of each trajectory name: a
+# new study's page replaces the old one's models, which BokehJS forgets only when it recomputes
+# its model index (a timer of 30 s after a partial update), so the test makes it recompute.
+REPLACED = """([key, value]) => {
+  if (new URLSearchParams(window.location.search).get(key) !== value) return false;
+  const doc = Bokeh.documents[0];
+  doc._recompute_all_models();
+  const names = [...doc.all_models].map(m => m.name).filter(n => typeof n === "string" && n.includes("trajectory-"));
+  return doc.is_idle && names.length > 0 && names.length === new Set(names).size;
 }"""
 
 
@@ -231,5 +245,31 @@ def test_missing_results_folder_says_what_to_run(browser, tmp_path):
             assert p.page.get_by_text("Traceback").count() == 0
             assert p.errors == []
             p.screenshot("dashboard-missing-results.png")
+        finally:
+            p.close()
+
+
+def test_two_studies_side_by_side(browser, tmp_path_factory):
+    root = make_studies(tmp_path_factory.mktemp("browser-studies") / "results")
+    with serve(root) as address:
+        p = Page(browser, address + "?study=paper&compare=corrected&trial=3")
+        try:
+            p.rendered(3)
+            p.rendered(3, prefix="compare-")
+            for prefix, study in (("", "paper"), ("compare-", "corrected")):
+                shown = p.values(f"{prefix}trajectory-pitch")["value"]
+                np.testing.assert_allclose(shown, _stored(root / study, "pitch", 3), rtol=1e-6)
+            assert p.page.get_by_text("Trials are paired: trial 3", exact=False).count() == 1
+            p.screenshot("dashboard-two-studies.png")
+            p.page.locator("select").first.select_option("corrected")  # the compared study: the two swap
+            p.page.wait_for_function(REPLACED, arg=["study", "corrected"], timeout=30_000, polling=100)
+            p.rendered(3)
+            np.testing.assert_allclose(p.values("trajectory-pitch")["value"], _stored(root / "corrected", "pitch", 3), rtol=1e-6)
+            np.testing.assert_allclose(p.values("compare-trajectory-pitch")["value"], _stored(root / "paper", "pitch", 3),
+                                       rtol=1e-6)
+            query = p.page.evaluate("() => Object.fromEntries(new URLSearchParams(window.location.search))")
+            assert query == {"study": "corrected", "compare": "paper", "trial": "3"}
+            assert p.errors == []
+            p.screenshot("dashboard-two-studies-swapped.png")
         finally:
             p.close()

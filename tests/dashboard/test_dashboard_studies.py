@@ -41,15 +41,19 @@ def manifest(**changes) -> dict:
     return {**doc, **changes}
 
 
-@pytest.fixture(scope="session")
-def studies_dir(tmp_path_factory) -> Path:
-    root = tmp_path_factory.mktemp("studies") / "results"
+def make_studies(root: Path) -> Path:
+    """The two studies' results folders under ``root``, their manifest and a comparison folder."""
     make_results(root / "paper")
     make_results(root / "corrected", n_trials=CORRECTED_TRIALS, block=2, preset_name="corrected")
     (root / "comparison").mkdir()
     (root / "comparison" / "table.csv").write_text("channel,statistic\n")
     (root / MANIFEST_NAME).write_text(json.dumps(manifest()))
     return root
+
+
+@pytest.fixture(scope="session")
+def studies_dir(tmp_path_factory) -> Path:
+    return make_studies(tmp_path_factory.mktemp("studies") / "results")
 
 
 @pytest.fixture()
@@ -270,12 +274,26 @@ def test_compare_draws_the_trial_in_both_studies_against_their_own_bands(studies
     assert "trial in paper" in legend and "trial in corrected" in legend
     seeds = paper.trial_seeds(3)
     assert seeds == corrected.trial_seeds(3)
-    assert view.caption.visible and "Trials are paired: trial 3 is the same wind and the same waves" in view.caption.object
-    assert f"wind seed {seeds['wind_seed']}" in view.caption.object
+    caption = view.caption.object
+    assert view.caption.visible and "Trials are paired: trial 3 draws the same wind and wave seeds" in caption
+    assert f"wind seed {seeds['wind_seed']}" in caption
+    # the corrected preset's wave band turns the same wave seed into another sea: said, not hidden
+    np.testing.assert_array_equal(view.sources["wind_speed"].data["value"], view.compare_sources["wind_speed"].data["value"])
+    assert not np.allclose(view.sources["wave_elevation"].data["value"], view.compare_sources["wave_elevation"].data["value"])
+    assert "Its wave elevation differs" in caption and "models alone" not in caption
     # a trial switch redraws both columns
     page.dashboard.trial_input.value = 1
     np.testing.assert_array_equal(view.compare_sources["surge"].data["value"], stored(studies_dir / "corrected", "surge", 1))
-    assert "trial 1 is the same wind" in view.caption.object
+    assert "trial 1 draws the same wind and wave seeds" in view.caption.object
+
+
+def test_studies_with_the_same_inputs_differ_by_the_models_alone(manifest_dir):
+    doc = manifest()
+    doc["studies"].append({"name": "again", "path": "paper"})  # the same trajectories under another name
+    (manifest_dir / MANIFEST_NAME).write_text(json.dumps(doc))
+    page = StudiesPage(read_studies(manifest_dir), compare="again", trial=2)
+    caption = page.dashboard.trajectories.caption.object
+    assert "Its wind speed and wave elevation are the same in both, so the columns differ by the models alone" in caption
 
 
 def test_compare_with_a_trial_beyond_the_other_ensemble(studies_dir):

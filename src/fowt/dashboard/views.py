@@ -27,6 +27,7 @@ from bokeh.models import Range1d
 from panel.io.state import set_curdoc
 
 from fowt.dashboard.catalog import RUN_ALL, SHOWN_PRODUCTS, DashboardError
+from fowt.dashboard.channels import SHORT_NAMES
 from fowt.dashboard.data import (
     EVENT_ADDED_COLUMNS,
     Results,
@@ -151,11 +152,16 @@ def _fill_sources(results: Results, sources: Mapping[str, Any], channels: Sequen
             source.tags = [tag]
 
 
-def pairing_caption(results: Results, comparison: Comparison, trial: int) -> str:
-    """What the two columns of the compared trajectories share: the trial's wind and wave seeds.
+#: The recorded inputs whose agreement between two studies the pairing caption states.
+INPUT_CHANNELS: tuple[str, ...] = ("wind_speed", "wave_elevation")
 
-    The studies of one manifest draw the same seeds for trial *i*; the seeds the ensembles
-    record are compared all the same, and a difference is said.
+
+def pairing_caption(results: Results, comparison: Comparison, trial: int) -> str:
+    """What the two columns of the compared trajectories share: the trial's seeds and inputs.
+
+    The studies of one manifest draw the same wind and wave seeds for trial *i*, but their
+    physics may turn a seed into a different sea (the corrected preset's wave band, the wave
+    direction): the caption compares the recorded wind and wave elevation, not only the seeds.
     """
     other = comparison.results
     shown, compared = f"**{comparison.shown}**", f"**{comparison.other}**"
@@ -168,9 +174,31 @@ def pairing_caption(results: Results, comparison: Comparison, trial: int) -> str
         return (f"**The studies are not paired at trial {trial}:** {shown} has {_seed_text(seeds)}, {compared} has "
                 f"{_seed_text(other_seeds)}; the two columns do not see the same wind and waves.")
     known = f" ({_seed_text(seeds)})" if seeds else ""
-    return (f"Trials are paired: trial {trial} is the same wind and the same waves in {shown} (left) and "
-            f"{compared} (right){known}, so the columns differ by the models alone. "
-            "Each panel's bands are its own study's ensemble; the two panels of a row share their axes.")
+    text = (f"Trials are paired: trial {trial} draws the same wind and wave seeds in {shown} (left) and "
+            f"{compared} (right){known}. ")
+    same, different = _input_agreement(results, other, trial)
+    if same and not different:
+        text += f"Its {_and(same)} are the same in both, so the columns differ by the models alone. "
+    elif different:
+        text += (f"Its {_and(different)} differ{'s' if len(different) == 1 else ''}: the two studies turn the same seed "
+                 "into different inputs (their wind or wave settings differ). ")
+    return text + "Each panel's bands are its own study's ensemble; the two panels of a row share their axes."
+
+
+def _input_agreement(results: Results, other: Results, trial: int) -> tuple[list[str], list[str]]:
+    """The recorded inputs (:data:`INPUT_CHANNELS`) of ``trial`` that agree, and that differ, between two studies
+    on one time axis; an input either lacks, or a different time axis, is neither."""
+    names = [n for n in INPUT_CHANNELS if n in results.channels and n in other.channels]
+    if not names or results.time.shape != other.time.shape or not np.allclose(results.time, other.time):
+        return [], []
+    mine, theirs = results.trajectory(trial, names), other.trajectory(trial, names)
+    agree = {n: bool(np.allclose(mine[n], theirs[n], rtol=1e-5, atol=1e-6, equal_nan=True)) for n in names}
+    labels = {n: SHORT_NAMES.get(n, n) for n in names}
+    return [labels[n] for n in names if agree[n]], [labels[n] for n in names if not agree[n]]
+
+
+def _and(words: Sequence[str]) -> str:
+    return " and ".join(words)
 
 
 def _seed_text(seeds: Mapping[str, int]) -> str:
