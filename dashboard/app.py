@@ -1,7 +1,8 @@
 """fowt dashboard: ``panel serve dashboard/app.py [--args RESULTS]`` (or ``fowt dashboard RESULTS``).
 
 Thin: everything lives in :mod:`fowt.dashboard`. Opens ``RESULTS`` (default ``./results``)
-through its catalog; ``?trial=N`` in the URL opens trial N.
+through its catalog (a folder with a ``studies.json``: its studies); ``?trial=N`` in the URL
+opens trial N, ``?study=NAME`` and ``?compare=NAME`` a study and the one drawn beside it.
 """
 
 import sys

@@ -223,6 +223,10 @@ def test_a_study_that_cannot_be_opened_leaves_the_page_as_it_was(manifest_dir):
     assert "No catalog" in page.message.object
     page.compare_select.value = "corrected"
     assert page.compare == "" and page.compare_select.value == "" and page.dashboard is shown
+    # asked for by the URL: the study alone, saying why
+    page = StudiesPage(read_studies(manifest_dir), compare="corrected")
+    assert page.study == "paper" and page.compare == "" and page.dashboard is not None
+    assert "Study 'corrected' cannot be shown" in page.message.object
     # a broken baseline: its error page below the selectors, which still switch
     page = StudiesPage(read_studies(manifest_dir), study="corrected")
     assert page.dashboard is None and page.body.objects[0].name == "error-page"
@@ -234,6 +238,9 @@ def test_comparing_a_study_with_itself_is_a_message(studies_dir):
     page = StudiesPage(read_studies(studies_dir))
     page.compare_select.value = "paper"
     assert page.compare == "" and page.compare_select.value == ""
+    assert "compare it with another study" in page.message.object
+    page = StudiesPage(read_studies(studies_dir), study="corrected", compare="corrected")
+    assert (page.study, page.compare) == ("corrected", "") and page.dashboard is not None
     assert "compare it with another study" in page.message.object
 
 

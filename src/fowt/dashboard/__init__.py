@@ -2,8 +2,9 @@
 
 In three layers, each importing only those before it:
 
-1. **Catalog** (:mod:`fowt.dashboard.catalog`): the results folder's STAC catalog is the only
-   list of files the dashboard may open;
+1. **Catalog** (:mod:`fowt.dashboard.catalog`, :mod:`fowt.dashboard.studies`): the results
+   folder's STAC catalog is the only list of files the dashboard may open; a multi-study folder's
+   ``studies.json`` names the study folders, each with its catalog;
 2. **Data** (:mod:`fowt.dashboard.channels`, :mod:`fowt.dashboard.data`): the products, read
    lazily and shared by the sessions; a missing product is a problem stated in words;
 3. **State and views** (:mod:`fowt.dashboard.state`, :mod:`fowt.dashboard.figures`,

@@ -679,16 +679,14 @@ class StudiesPage:
                                                 value=NO_COMPARISON, width=200)
         self.description = pn.pane.Markdown("", name="study-description", sizing_mode="stretch_width")
         self.body = pn.Column(sizing_mode="stretch_width", name="study-body")
-        notes = []
-        if study is not None and study not in studies.names:
-            notes.append(f"{self._unknown(study)} Showing the baseline, {studies.baseline}.")
-            study = None
-        if compare is not None and compare not in studies.names:
-            notes.append(f"{self._unknown(compare)} Comparing with none.")
-            compare = None
-        self.select(study or studies.baseline, compare or NO_COMPARISON, trial=trial)
-        if notes:
-            self._say(" ".join(part for part in (*notes, self.message.object) if part))
+        notes: list[str] = []
+        study = self._known(study, studies.baseline, f"Showing the baseline, {studies.baseline}.", notes)
+        compare = self._known(compare, NO_COMPARISON, "Comparing with none.", notes)
+        if compare == study:
+            notes.append(f"{study} is the study shown; compare it with another study.")
+            compare = NO_COMPARISON
+        self.select(study, compare, trial=trial)
+        self._say(" ".join(part for part in (*notes, self.message.object) if part))
         self.study_select.param.watch(lambda e: e.new != self.study and self._choose_study(e.new), "value")
         self.compare_select.param.watch(lambda e: e.new != self.compare and self.select(self.study, e.new), "value")
         self.layout = pn.Column(
@@ -703,12 +701,15 @@ class StudiesPage:
         """Show study ``name``; choosing the compared study swaps the two."""
         return self.select(name, self.study if name == self.compare else self.compare)
 
-    def _unknown(self, name: str) -> str:
+    def _known(self, name: str | None, fallback: str, instead: str, notes: list[str]) -> str:
+        """``name`` if it is a study (or ``fallback`` if None); else ``fallback``, and a note saying so."""
+        if name is None:
+            return fallback
         try:
-            self.studies.study(name)
+            return self.studies.study(name).name
         except DashboardError as exc:
-            return str(exc)
-        return ""
+            notes.append(f"{exc} {instead}")
+            return fallback
 
     def select(self, study: str, compare: str = NO_COMPARISON, *, trial: Any = None) -> bool:
         """Show ``study``, compared with study ``compare`` (:data:`NO_COMPARISON`: none).
@@ -724,6 +725,10 @@ class StudiesPage:
             results = self._open(study)
             comparison = Comparison(study, compare, self._open(compare)) if compare != NO_COMPARISON else None
         except DashboardError as exc:
+            if self.dashboard is None and compare != NO_COMPARISON:  # the first page: the study alone, saying why
+                shown = self.select(study, NO_COMPARISON, trial=trial)
+                self._say(" ".join(part for part in (self.message.object, str(exc)) if part))
+                return shown
             return self._refuse(study, str(exc))
         self._say("")
         self.dashboard = Dashboard(results, comparison=comparison, **self._carried(trial))
@@ -746,7 +751,7 @@ class StudiesPage:
         self._say(why)
         if self.dashboard is None:  # nothing shown yet: the study's error page, the selectors still usable
             self.study = study
-            self.body.objects = [error_page(why, self.studies.study(study).path)]
+            self.body.objects = [error_page(why)]
         self._sync_selectors()
         return False
 
