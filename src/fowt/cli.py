@@ -297,7 +297,8 @@ def _dashboard_parser(subparsers: argparse._SubParsersAction) -> None:
                     "the flagged events with their spectra and re-runs, the distributions.",
     )
     p.add_argument("results", nargs="?", type=Path, default=Path("results"),
-                   help="the pipeline's results folder (default: ./results)")
+                   help="the pipeline's results folder, or a folder of several studies with their "
+                        "studies.json (default: ./results)")
     p.add_argument("--port", type=int, default=dashboard_server.DEFAULT_PORT, help="port (default: %(default)s)")
     p.add_argument("--address", help="address to listen on (default: Panel's, localhost)")
     p.add_argument("--show", action="store_true", help="open the page in a browser")
