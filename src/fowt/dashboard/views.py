@@ -2,12 +2,14 @@
 
 ``fowt dashboard [RESULTS]`` (or ``panel serve dashboard/app.py [--args RESULTS]``) runs
 :func:`servable_page`, which calls :func:`build_app` once per browser session. The views
-(:class:`TrajectoryView`, :class:`EventsView`, :class:`DistributionsView`) draw the figures of
-:mod:`fowt.dashboard.figures` from the shared :class:`~fowt.dashboard.data.Results` and follow
-the session's :class:`~fowt.dashboard.state.DashboardState`. Switching trial only replaces the
-data of one line per channel (the band sources stay). A folder that cannot be opened gives
-:func:`error_page`, which says what is missing and how to make it; the page never shows a
-traceback.
+(:class:`~fowt.dashboard.trajectories.TrajectoryView`, :class:`EventsView`,
+:class:`DistributionsView`) draw the figures of :mod:`fowt.dashboard.figures` from the shared
+:class:`~fowt.dashboard.data.Results` and follow the session's
+:class:`~fowt.dashboard.state.DashboardState`. Switching trial only replaces the data of one
+line per channel (the band sources stay). A multi-study folder (``studies.json``) gives the
+:class:`StudiesPage`: the study selectors around the chosen study's :class:`Dashboard`. A
+folder that cannot be opened gives :func:`error_page`, which says what is missing and how to
+make it; the page never shows a traceback.
 """
 
 from __future__ import annotations
@@ -18,10 +20,10 @@ import threading
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
+from urllib.parse import urlencode
 
 import numpy as np
 import panel as pn
-from bokeh.models import Range1d
 from panel.io.state import set_curdoc
 
 from fowt.dashboard.catalog import RUN_ALL, SHOWN_PRODUCTS, DashboardError
@@ -34,7 +36,7 @@ from fowt.dashboard.data import (
     verdict_markdown,
 )
 from fowt.dashboard.figures import (
-    channel_figure,
+    STUDY_COLORS,
     distribution_caption,
     distribution_grid,
     event_window_figure,
@@ -45,59 +47,13 @@ from fowt.dashboard.figures import (
     reruns_figure,
     shares_figure,
     spectra_figure,
-    stack,
-    time_axis_label,
 )
 from fowt.dashboard.state import DashboardState
+from fowt.dashboard.studies import COMPARISON_DIR, MANIFEST_NAME, StudySet, read_studies
+from fowt.dashboard.trajectories import Comparison, TrajectoryView
 from fowt.pipeline import products
 
 log = logging.getLogger(__name__)
-
-
-class TrajectoryView:
-    """The trajectory browser: one panel per chosen channel on a shared, zoomable time axis."""
-
-    def __init__(self, results: Results, state: DashboardState):
-        self.results = results
-        self.state = state
-        t0, t1 = state.full_window
-        self.x_range = Range1d(*state.window, bounds=(t0, t1), name="time-range")
-        self.figures: dict[str, Any] = {}
-        self.sources: dict[str, Any] = {}
-        self.pane = pn.pane.Bokeh(self._layout(), sizing_mode="stretch_width")
-        self.draw_trial()
-        state.param.watch(lambda e: self.draw_trial(), "trial")
-        state.param.watch(lambda e: self._relayout(), "channels")
-        state.param.watch(lambda e: self._set_window(), "window")
-
-    def _figure_for(self, name: str) -> Any:
-        if name not in self.figures:
-            fig, source = channel_figure(self.results, name, self.x_range)
-            self.figures[name], self.sources[name] = fig, source
-        return self.figures[name]
-
-    def _layout(self) -> Any:
-        return stack([self._figure_for(name) for name in self.state.channels], time_axis_label(self.results))
-
-    def _relayout(self) -> None:
-        self.pane.object = self._layout()
-        self.draw_trial(force=True)
-
-    def _set_window(self) -> None:
-        lo, hi = self.state.window
-        self.x_range.update(start=lo, end=hi)
-
-    def draw_trial(self, force: bool = False) -> None:
-        """Put the state's trial into the trajectory sources of the shown channels."""
-        trial = self.state.trial
-        names = [n for n in self.state.channels if n in self.sources]
-        data = self.results.trajectory(trial, names)
-        with pn.io.hold():
-            for name in names:
-                source = self.sources[name]
-                if force or source.tags != [trial]:
-                    source.data["value"] = data[name]
-                    source.tags = [trial]
 
 
 class EventsView:
@@ -415,12 +371,25 @@ def error_page(message: str, results: str | os.PathLike | None = None) -> Any:
 class Dashboard:
     """The whole page for one session: controls, tabs and the views behind them."""
 
-    def __init__(self, results: Results, *, trial: int | None = None):
+    def __init__(
+        self,
+        results: Results,
+        *,
+        trial: Any = None,
+        channels: Sequence[str] | None = None,
+        window: tuple[float, float] | None = None,
+        tab: int = 0,
+        comparison: Comparison | None = None,
+    ):
         self.results = results
         self.state = DashboardState(results)
+        if channels is not None:
+            self.state.set_channels(channels)
+        if window is not None:
+            self.state.set_window(*window)
         if trial is not None:
             self.state.set_trial(trial)
-        self.trajectories = TrajectoryView(results, self.state)
+        self.trajectories = TrajectoryView(results, self.state, comparison)
         self.events = EventsView(results, self.state)
         self.distributions = DistributionsView(results)
         self.message = pn.pane.Alert(self.state.message, alert_type="warning", visible=bool(self.state.message), name="message",
@@ -457,7 +426,7 @@ class Dashboard:
             width=300,
         )
         self.tabs = pn.Tabs(
-            ("Trajectories", pn.Row(controls, pn.Column(*notes, pn.pane.HTML(legend_html(results), name="legend"), self.trajectories.pane, sizing_mode="stretch_width"), sizing_mode="stretch_width")),
+            ("Trajectories", pn.Row(controls, pn.Column(*notes, *self._comparison_notes(comparison), pn.pane.HTML(self._legend(comparison), name="legend"), self.trajectories.caption, self.trajectories.pane, sizing_mode="stretch_width"), sizing_mode="stretch_width")),
             ("Events", self.events.panel),
             ("Distributions", self.distributions.panel),
             ("Products", pn.pane.Markdown(products_markdown(results), name="products")),
@@ -466,6 +435,7 @@ class Dashboard:
             name="tabs",
         )
         self.tabs.param.watch(self._on_tab, "active")
+        self.tabs.active = tab
         self.layout = pn.Column(
             pn.pane.Markdown(f"# fowt: trajectories against the ensemble\n{study_summary(results)}", name="header"),
             self.message,
@@ -473,6 +443,24 @@ class Dashboard:
             sizing_mode="stretch_width",
             name="dashboard",
         )
+
+    def _legend(self, comparison: Comparison | None) -> str:
+        if comparison is None:
+            return legend_html(self.results)
+        return legend_html(self.results, [(f"trial in {comparison.shown}", STUDY_COLORS[0]),
+                                          (f"trial in {comparison.other}", STUDY_COLORS[1])])
+
+    @staticmethod
+    def _comparison_notes(comparison: Comparison | None) -> list[Any]:
+        """The compared study's missing or stale bands, which its panels are then drawn without."""
+        problem = comparison.results.bands_problem() if comparison is not None else None
+        if problem is None:
+            return []
+        return [pn.pane.Alert(f"{comparison.other}: {problem.markdown()}", alert_type="warning", name="compare-bands-missing")]
+
+    def say(self, text: str) -> None:
+        """Add ``text`` to the page's message (after what it already says)."""
+        self.state.message = " ".join(part for part in (self.state.message, text) if part)
 
     # -- wiring ----------------------------------------------------------------------------------
 
@@ -488,11 +476,7 @@ class Dashboard:
         if tuple(self.window_slider.value) != tuple(self.state.window):
             self.window_slider.value = tuple(self.state.window)
         self.trial_info.object = self._trial_info()
-        if pn.state.location is not None and pn.state.curdoc is not None:
-            try:
-                pn.state.location.update_query(trial=self.state.trial)
-            except Exception:  # the URL is a convenience; never break the page for it
-                log.debug("could not update the URL", exc_info=True)
+        update_url(trial=self.state.trial)
 
     def _show_message(self, event: Any) -> None:
         self.message.object = event.new
@@ -520,14 +504,172 @@ class Dashboard:
         return self.layout
 
 
-def build_app(results: str | os.PathLike | None = None, *, trial: Any = None) -> Any:
-    """The dashboard of ``results`` (a folder), or a page saying what is missing. Never raises."""
+#: The "Compare with" selector's value for no second study.
+NO_COMPARISON = ""
+
+
+class StudiesPage:
+    """A multi-study results folder (``studies.json``): the study selectors above the chosen study's page.
+
+    *Study* switches every tab to that study's folder; *Compare with* draws the same trial in a
+    second study beside it (:class:`Comparison`). Each switch builds the study's
+    :class:`Dashboard` anew (keeping the trial, channels, window and tab) from the shared
+    :class:`~fowt.dashboard.data.Results` of :func:`open_results`: no store is reopened, and
+    switching trial within a study stays what it was. A study that cannot be shown leaves the
+    page as it was and says why.
+    """
+
+    def __init__(self, studies: StudySet, *, study: str | None = None, compare: str | None = None, trial: Any = None):
+        self.studies = studies
+        self.study = ""
+        self.compare = NO_COMPARISON
+        self.dashboard: Dashboard | None = None
+        self.message = pn.pane.Alert("", alert_type="warning", visible=False, name="study-message", sizing_mode="stretch_width")
+        self.study_select = pn.widgets.Select(name="Study", options=studies.names, value=studies.baseline, width=200)
+        self.compare_select = pn.widgets.Select(name="Compare with", options={"none": NO_COMPARISON, **{n: n for n in studies.names}},
+                                                value=NO_COMPARISON, width=200)
+        self.description = pn.pane.Markdown("", name="study-description", sizing_mode="stretch_width")
+        self.body = pn.Column(sizing_mode="stretch_width", name="study-body")
+        notes: list[str] = []
+        study = self._known(study, studies.baseline, f"Showing the baseline, {studies.baseline}.", notes)
+        compare = self._known(compare, NO_COMPARISON, "Comparing with none.", notes)
+        if compare == study:
+            notes.append(f"{study} is the study shown; compare it with another study.")
+            compare = NO_COMPARISON
+        self.select(study, compare, trial=trial)
+        self._say(" ".join(part for part in (*notes, self.message.object) if part))
+        self.study_select.param.watch(lambda e: e.new != self.study and self._choose_study(e.new), "value")
+        self.compare_select.param.watch(lambda e: e.new != self.compare and self.select(self.study, e.new), "value")
+        self.layout = pn.Column(
+            pn.Row(self.study_select, self.compare_select, self.description, sizing_mode="stretch_width"),
+            self.message,
+            self.body,
+            sizing_mode="stretch_width",
+            name="studies-page",
+        )
+
+    def _choose_study(self, name: str) -> bool:
+        """Show study ``name``; choosing the compared study swaps the two."""
+        return self.select(name, self.study if name == self.compare else self.compare)
+
+    def _known(self, name: str | None, fallback: str, instead: str, notes: list[str]) -> str:
+        """``name`` if it is a study (or ``fallback`` if None); else ``fallback``, and a note saying so."""
+        if name is None:
+            return fallback
+        try:
+            return self.studies.study(name).name
+        except DashboardError as exc:
+            notes.append(f"{exc} {instead}")
+            return fallback
+
+    def select(self, study: str, compare: str = NO_COMPARISON, *, trial: Any = None) -> bool:
+        """Show ``study``, compared with study ``compare`` (:data:`NO_COMPARISON`: none).
+
+        A study that cannot be opened leaves the page as it was (its error page if nothing was
+        shown yet) and says why; so does comparing a study with itself.
+        """
+        if compare == study:
+            self._say(f"{study} is the study shown; compare it with another study.")
+            self._sync_selectors()
+            return False
+        try:
+            results = self._open(study)
+            comparison = Comparison(study, compare, self._open(compare)) if compare != NO_COMPARISON else None
+        except DashboardError as exc:
+            if self.dashboard is None and compare != NO_COMPARISON:  # the first page: the study alone, saying why
+                shown = self.select(study, NO_COMPARISON, trial=trial)
+                self._say(" ".join(part for part in (self.message.object, str(exc)) if part))
+                return shown
+            return self._refuse(study, str(exc))
+        self._say("")
+        self.dashboard = Dashboard(results, comparison=comparison, **self._carried(trial))
+        self.study, self.compare = study, compare
+        self.body.objects = [self.dashboard.layout]
+        self.description.object = self._description()
+        self._sync_selectors()
+        update_url(**self.query())
+        return True
+
+    def _open(self, name: str) -> Results:
+        """The shared results of study ``name`` (DashboardError naming the study if they cannot be opened)."""
+        study = self.studies.study(name)
+        try:
+            return open_results(study.path)
+        except DashboardError as exc:
+            raise DashboardError(f"Study {name!r} cannot be shown. {exc}") from None
+
+    def _refuse(self, study: str, why: str) -> bool:
+        self._say(why)
+        if self.dashboard is None:  # nothing shown yet: the study's error page, the selectors still usable
+            self.study = study
+            self.body.objects = [error_page(why)]
+        self._sync_selectors()
+        return False
+
+    def _carried(self, trial: Any) -> dict[str, Any]:
+        """What the new study's page keeps of the page it replaces: trial, channels, window, tab."""
+        if self.dashboard is None:
+            return {"trial": trial}
+        state = self.dashboard.state
+        return {"trial": state.trial if trial is None else trial, "channels": list(state.channels),
+                "window": tuple(state.window), "tab": self.dashboard.tabs.active}
+
+    def query(self) -> dict[str, Any]:
+        """The URL's query parameters of what is shown (``compare`` None: removed)."""
+        trial = self.dashboard.state.trial if self.dashboard is not None else None
+        return {"study": self.study, "compare": self.compare or None, "trial": trial}
+
+    def _description(self) -> str:
+        text = " · ".join(self._study_line(name) for name in (self.study, self.compare) if name)
+        files = self.studies.comparison_files()
+        if files:
+            text += f"  \nComparison products in `{self.studies.root / COMPARISON_DIR}`: " + ", ".join(f"`{f}`" for f in files)
+        return text
+
+    def _study_line(self, name: str) -> str:
+        study = self.studies.study(name)
+        role = " (baseline)" if name == self.studies.baseline else ""
+        return f"**{name}**{role}" + (f": {study.description}" if study.description else "")
+
+    def _say(self, text: str) -> None:
+        self.message.object = text
+        self.message.visible = bool(text)
+
+    def _sync_selectors(self) -> None:
+        self.study_select.value = self.study
+        self.compare_select.value = self.compare
+
+
+def update_url(**values: Any) -> None:
+    """Set the page URL's query parameters (None removes one); outside a served page, nothing."""
+    if pn.state.location is None or pn.state.curdoc is None:
+        return
+    try:
+        query = {**pn.state.location.query_params, **values}
+        pn.state.location.search = "?" + urlencode({k: v for k, v in query.items() if v is not None})
+    except Exception:  # the URL is a convenience; never break the page for it
+        log.debug("could not update the URL", exc_info=True)
+
+
+def build_app(results: str | os.PathLike | None = None, *, trial: Any = None, study: str | None = None,
+              compare: str | None = None) -> Any:
+    """The dashboard of ``results`` (a folder), or a page saying what is missing. Never raises.
+
+    A folder with a ``studies.json`` gives the :class:`StudiesPage` (showing ``study``, default
+    the baseline, compared with ``compare``); a single results folder the :class:`Dashboard`,
+    where a ``study`` or ``compare`` is a message.
+    """
     pn.extension("tabulator", notifications=False)
     if results is None:
         results = default_results_dir()
     try:
-        opened = open_results(results)
-        return Dashboard(opened, trial=trial).layout
+        studies = read_studies(results)
+        if studies.is_multi:
+            return StudiesPage(studies, study=study, compare=compare, trial=trial).layout
+        dashboard = Dashboard(open_results(results), trial=trial)
+        if study is not None or compare is not None:
+            dashboard.say(f"This results folder holds one study (no {MANIFEST_NAME}): the URL's study and compare are ignored.")
+        return dashboard.layout
     except DashboardError as exc:
         return error_page(str(exc), results)
     except Exception as exc:  # never a traceback in the page; the log has it
@@ -537,23 +679,29 @@ def build_app(results: str | os.PathLike | None = None, *, trial: Any = None) ->
 
 def servable_page(argv: Sequence[str] = ()) -> None:
     """Mark the dashboard of ``argv[0]`` (default ``./results``) servable: the body of a ``panel serve`` script."""
-    build_app(default_results_dir(argv), trial=trial_from_query(pn.state.session_args)).servable(title="fowt dashboard")
+    args = pn.state.session_args
+    build_app(default_results_dir(argv), trial=trial_from_query(args), study=text_from_query(args, "study"),
+              compare=text_from_query(args, "compare")).servable(title="fowt dashboard")
 
 
-def trial_from_query(args: Mapping[str, Any]) -> int | str | None:
-    """The ``?trial=N`` of the page's URL as an int; other text as it is (the page says it is no trial); None if absent."""
-    values = args.get("trial") if args else None
+def text_from_query(args: Mapping[str, Any], key: str) -> str | None:
+    """The URL's ``?key=…`` as text (stripped; bytes decoded), None if absent or empty."""
+    values = args.get(key) if args else None
     if not values:
         return None
     raw = values[0] if isinstance(values, (list, tuple)) else values
     if isinstance(raw, bytes):
         raw = raw.decode("utf-8", "replace")
-    raw = str(raw).strip()
-    if not raw:
-        return None
-    if not raw.lstrip("-").isdigit() or len(raw) > 12:
+    return str(raw).strip() or None
+
+
+def trial_from_query(args: Mapping[str, Any]) -> int | str | None:
+    """The ``?trial=N`` of the page's URL as an int; other text as it is (the page says it is no trial); None if absent."""
+    raw = text_from_query(args, "trial")
+    if raw is None or not raw.lstrip("-").isdigit() or len(raw) > 12:
         return raw
     return int(raw)
 
 
-__all__ = ["Dashboard", "build_app", "error_page", "servable_page", "trial_from_query"]
+__all__ = ["Comparison", "Dashboard", "StudiesPage", "build_app", "error_page", "servable_page", "text_from_query",
+           "trial_from_query"]
