@@ -1,7 +1,8 @@
 # fowt: the paper's study under its own physics and under the corrected physics, side by side.
 #   snakemake -c2 --configfile config/compare.yaml
 # Merged on top of config/config.yaml: both studies run its 10,000 trials on the same seeds, so
-# trial i has the same wind and waves in both and every difference is paired (docs/studies.md).
+# trial i draws the same wind and wave random streams in both and every difference is paired
+# (docs/studies.md; the corrected wave band and direction turn the same wave stream into another sea).
 # Results: results/paper/, results/corrected/ (complete results folders), results/studies.json
 # and results/comparison/ (findings.csv, summary.md, figures). To add a variant, such as the paper's
 # model with one switch flipped, see docs/studies.md.

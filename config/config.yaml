@@ -121,7 +121,7 @@ analysis:
 
 # Several studies in one workflow (docs/studies.md): name -> what differs from the settings above
 # (preset, physics_overrides, environment, rotor_table; the trials, seeds, time grid and analyses
-# are shared, so trial i of every study draws the same wind and waves). Each study gets
+# are shared, so trial i of every study draws the same wind and wave streams). Each study gets
 # results/<name>/; the comparison goes to results/comparison/. Empty: the one study of this file,
 # in results/. config/compare.yaml runs the paper and corrected presets side by side.
 studies: {}
