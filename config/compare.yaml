@@ -14,3 +14,6 @@ studies:
     preset: corrected
 comparison:
   baseline: paper
+# The corrected physics drives the rotor backwards in a few trials (a wind lull against the constant
+# generator torque, docs/studies.md): those trials are excluded from both studies' comparison.
+diverged_trials: exclude

@@ -43,6 +43,10 @@ run:
 
 # Numba threads per simulation job; `snakemake -cN` runs N / threads blocks at once.
 threads: 1
+# A trial whose trajectory leaves the model's envelope (e.g. a rotor driven backwards): stop the
+# job with an error naming it, or exclude it (values NaN, trial and reason recorded in the store,
+# left out of every statistic, the count in the logs). Not hashed (docs/pipeline.md).
+diverged_trials: stop
 
 # Analyses: changing these re-runs only the analysis that uses them, never a simulation.
 analysis:

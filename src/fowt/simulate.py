@@ -15,7 +15,7 @@ from fowt.inputs.environment import Environment
 from fowt.inputs.wind import synthesize_hub_wind
 from fowt.model import integrate as integ
 from fowt.model import sea
-from fowt.model.limits import TRAJECTORY_ENVELOPE
+from fowt.model.limits import DIVERGED_MODES, TRAJECTORY_ENVELOPE
 from fowt.model.physics import Physics
 from fowt.model.rotor import RotorTable
 from fowt.model.run import RunSettings
@@ -70,10 +70,10 @@ def check_fits(n_trials: int, run: RunSettings, available: int | None = None) ->
     )
 
 
-def check_envelope(ds: xr.Dataset) -> None:
-    """Raise a one-line :class:`FowtInputError` naming the trial, the time and the variable where a
-    trajectory first became non-finite or left :data:`~fowt.model.limits.TRAJECTORY_ENVELOPE`."""
-    first: tuple[int, int, str, float] | None = None
+def _departures(ds: xr.Dataset) -> dict[int, tuple[int, str, float]]:
+    """Per trajectory index that became non-finite or left :data:`~fowt.model.limits.TRAJECTORY_ENVELOPE`:
+    its first such output (time index, variable, value)."""
+    first: dict[int, tuple[int, str, float]] = {}
     for name in VARIABLES:
         if name not in ds:
             continue
@@ -81,23 +81,50 @@ def check_envelope(ds: xr.Dataset) -> None:
         low, high = TRAJECTORY_ENVELOPE.get(name, (-np.inf, np.inf))
         with np.errstate(invalid="ignore"):
             bad = ~np.isfinite(values) | (values < low) | (values > high)
-        if not bad.any():
-            continue
-        time_index = int(np.argmax(bad.any(axis=0)))
-        trial_index = int(np.argmax(bad[:, time_index]))
-        if first is None or time_index < first[0]:
-            first = (time_index, trial_index, name, float(values[trial_index, time_index]))
-    if first is None:
-        return
-    time_index, trial_index, name, value = first
+        for trial_index in np.flatnonzero(bad.any(axis=1)):
+            time_index = int(np.argmax(bad[trial_index]))
+            if trial_index not in first or time_index < first[trial_index][0]:
+                first[int(trial_index)] = (time_index, name, float(values[trial_index, time_index]))
+    return first
+
+
+def _reason(ds: xr.Dataset, trial_index: int, departure: tuple[int, str, float]) -> str:
+    time_index, name, value = departure
     units = ds[name].attrs.get("units", "")
     bounds = TRAJECTORY_ENVELOPE.get(name)
     where = f"outside the model's envelope {bounds[0]:g} .. {bounds[1]:g} {units}" if bounds and np.isfinite(value) else "not finite"
+    return (f"trial {int(ds['trial'].values[trial_index])}: {name} is {value:g} {units} at t = "
+            f"{float(ds['time'].values[time_index]):g} s after the spin-up, {where}")
+
+
+def check_envelope(ds: xr.Dataset) -> None:
+    """Raise a one-line :class:`FowtInputError` naming the trial, the time and the variable where a
+    trajectory first became non-finite or left :data:`~fowt.model.limits.TRAJECTORY_ENVELOPE`."""
+    departures = _departures(ds)
+    if not departures:
+        return
+    trial_index = min(departures, key=lambda index: (departures[index][0], index))
     raise FowtInputError(
-        f"trial {int(ds['trial'].values[trial_index])}: {name} is {value:g} {units} at t = "
-        f"{float(ds['time'].values[time_index]):g} s after the spin-up, {where}; the trajectory diverged "
-        "(use a smaller dt or inputs within their documented ranges)"
+        f"{_reason(ds, trial_index, departures[trial_index])}; the trajectory diverged "
+        "(use a smaller dt or inputs within their documented ranges, or diverged_trials: exclude)"
     )
+
+
+def exclude_diverged(ds: xr.Dataset) -> xr.Dataset:
+    """``ds`` with every diverged trajectory's values NaN and ``attrs["diverged_trials"]`` listing
+    them, ``[{"trial": id, "reason": one line}, ...]`` (no attribute when none diverged: the
+    result is then exactly what ``stop`` gives)."""
+    departures = _departures(ds)
+    if departures:
+        ds.attrs["diverged_trials"] = [
+            {"trial": int(ds["trial"].values[index]), "reason": _reason(ds, index, departures[index])}
+            for index in sorted(departures)
+        ]
+        rows = np.array(sorted(departures))
+        for name in ds.data_vars:
+            if ds[name].dims and ds[name].dims[0] == "trial" and np.issubdtype(ds[name].dtype, np.floating):
+                ds[name].values[rows] = np.nan
+    return ds
 
 
 def output_times_s(run: RunSettings) -> np.ndarray:
@@ -156,11 +183,16 @@ def simulate_series(
     threads: int | None = None,
     progress: bool = False,
     derivative_gains: Sequence[float] | None = None,
+    diverged: str = "stop",
 ) -> xr.Dataset:
     """Trajectories for given inputs: ``wind_mps`` (n_traj, run.n_steps + 1) held per step, ``waves[i]`` None = still water.
 
     ``derivative_gains`` sets K_d per trajectory (default: ``physics.derivative_gain`` for all).
+    ``diverged`` (:data:`DIVERGED_MODES`): a trajectory that leaves the model's envelope stops the
+    run with an error (``stop``) or is excluded (``exclude``: :func:`exclude_diverged`).
     """
+    if diverged not in DIVERGED_MODES:
+        raise FowtInputError(f"diverged: {diverged!r} is not allowed; use one of {', '.join(DIVERGED_MODES)}")
     wind = np.atleast_2d(np.asarray(wind_mps, dtype=np.float64))
     if wind.shape[1] < run.n_steps + 1:
         raise FowtInputError(
@@ -177,6 +209,8 @@ def simulate_series(
     trial_ids = np.arange(wind.shape[0]) if trials is None else np.asarray(trials)
     ds = to_dataset(raw, output_times_s(run), physics, trial_ids)
     ds.attrs["rotor_table"] = rotor_table.source
+    if diverged == "exclude":
+        return exclude_diverged(ds)
     check_envelope(ds)
     return ds
 
@@ -192,15 +226,17 @@ def simulate_trials(
     wave_phases: str = wv.DEFAULT_PHASE_METHOD,
     threads: int | None = None,
     progress: bool = True,
+    diverged: str = "stop",
 ) -> xr.Dataset:
-    """Stochastic trials: trial i's wind and waves come from (root_seed, i) alone (:mod:`fowt.seeds`)."""
+    """Stochastic trials: trial i's wind and waves come from (root_seed, i) alone (:mod:`fowt.seeds`);
+    ``diverged`` as in :func:`simulate_series`."""
     check_fits(len(trials), run)
     table = sd.seed_table(root_seed, trials)
     wind = trial_winds_mps(table["wind_seed"], environment, run)
     waves = trial_seas(table["wave_seed"], physics, environment, wave_phases)
     ds = simulate_series(
         wind, waves, physics=physics, run=run, rotor_table=rotor_table, trials=table["trial"],
-        threads=threads, progress=progress,
+        threads=threads, progress=progress, diverged=diverged,
     )
     ds["wind_seed"] = ("trial", table["wind_seed"], {"long_name": "seed of the trial's wind stream"})
     ds["wave_seed"] = ("trial", table["wave_seed"], {"long_name": "seed of the trial's wave stream"})

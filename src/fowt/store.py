@@ -479,7 +479,8 @@ def build_ensemble(
         coords={TRIAL_DIM: (TRIAL_DIM, trials, dict(first[TRIAL_DIM].attrs)), TIME_DIM: time.variable},
         attrs=_json_attrs(
             {
-                **{k: v for k, v in first.attrs.items() if k not in ("block_start", "block_stop")},
+                **{k: v for k, v in first.attrs.items() if k not in ("block_start", "block_stop", DIVERGED_ATTR)},
+                **({DIVERGED_ATTR: diverged} if (diverged := [e for _, ds in opened for e in diverged_trials(ds.attrs)]) else {}),
                 "n_trials": int(trials.size),
                 "block_size": block_size,
                 "n_blocks": len(opened),
@@ -703,12 +704,24 @@ def open_store(location: str | os.PathLike, *, storage_options: Mapping[str, Any
         raise FowtInputError(f"results: cannot open {location} ({type(exc).__name__}: {reason}); expected {expected}") from None
 
 
-def open_ensemble(results: str | os.PathLike, **kwargs: Any) -> xr.Dataset:
-    """The ensemble of a results folder (or its URL): every trial, dims ``(trial, time)``.
+#: The attribute of a block or ensemble listing its diverged trials (fowt.simulate.exclude_diverged).
+DIVERGED_ATTR = "diverged_trials"
+
+
+def diverged_trials(attrs: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """The ``[{"trial": id, "reason": text}, ...]`` recorded in a store's attributes (empty: none)."""
+    value = attrs.get(DIVERGED_ATTR) or []
+    return json.loads(value) if isinstance(value, str) else list(value)
+
+
+def open_ensemble(results: str | os.PathLike, *, include_diverged: bool = False, **kwargs: Any) -> xr.Dataset:
+    """The ensemble of a results folder (or its URL): dims ``(trial, time)``.
 
     ``results`` is the folder (``results``), its URL (``http://host/results``) or the store
     itself (``…/ensemble.zarr``). Variables are loaded lazily; pass ``chunks={}`` for dask arrays
     chunked like the store (one chunk per simulation block), ``storage_options`` for fsspec.
+    Trials that diverged (a study run with ``diverged_trials: exclude``) are left out unless
+    ``include_diverged``; ``attrs["excluded_trials"]`` is how many were.
     A store that is not a fowt ensemble is a one-line :class:`FowtInputError`.
     """
     location = product_location(results, ENSEMBLE_STORE)
@@ -727,6 +740,10 @@ def open_ensemble(results: str | os.PathLike, **kwargs: Any) -> xr.Dataset:
             f"results: {location} is not a fowt ensemble ({found}); expected fowt's variables "
             f"({', '.join(list(VARIABLES)[:3])}, ...) over dims ({TRIAL_DIM}, {TIME_DIM})"
         )
+    excluded = [entry["trial"] for entry in diverged_trials(ds.attrs)]
+    if excluded and not include_diverged:
+        ds = ds.drop_sel({TRIAL_DIM: excluded})
+        ds.attrs["excluded_trials"] = len(excluded)
     return ds
 
 

@@ -50,7 +50,7 @@ def test_names_are_unique_and_references_name_products():
     for product in products.PRODUCTS:
         for reference in (product.figure, product.derived_from, product.provenance, product.item):
             assert reference is None or products.get(reference), (product.name, reference)
-        assert product.scope in (products.STUDY, products.INPUT, products.BLOCK, products.EVENT), product.name
+        assert product.scope in (products.STUDY, products.INPUT, products.BLOCK, products.EVENT, products.COMPARISON), product.name
         assert product.media_type, product.name
         assert (product.kind == products.FOLDER) == (product.files is not None), product.name
     assert all(products.get(item.figure).kind == products.PNG for item in products.items() if item.figure)
@@ -64,6 +64,9 @@ def test_path_pattern_and_identify_agree(product):
     fields = {name: SAMPLE_FIELDS[name] for name in product.fields}
     relative = products.path(product.name, **fields)
     assert "{" not in relative
+    if product.scope == products.COMPARISON:  # beside the studies' folders, not a product of one
+        assert products.identify(relative) is None or products.identify(relative)[0].scope == products.STUDY
+        return
     found, values = products.identify(relative)
     assert found is product
     assert products.path(product.name, **{k: int(v) if k in ("start", "stop") else v for k, v in values.items()}) == relative
@@ -125,8 +128,9 @@ def test_every_rule_output_is_a_registry_product_of_that_rule(base):
         product, _ = found
         assert product.rule == rule, (output, rule, product.rule)
         made.add(product.name)
-    # and every product is made by the ci run (it flags events of the spectra and re-run categories)
-    assert made == {product.name for product in products.PRODUCTS}
+    # and every product of a study is made by the ci run (it flags events of the spectra and
+    # re-run categories); the comparison's are made by several studies (tests/pipeline/test_studies.py)
+    assert made == {product.name for product in products.PRODUCTS if product.scope != products.COMPARISON}
 
 
 # ----------------------------------------------------------------------------------------------

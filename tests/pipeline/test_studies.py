@@ -78,6 +78,14 @@ def test_comparison_table_summary_and_figures(studies_run):
         assert (folder / figure).stat().st_size > 10_000, figure
     headlines = (folder / "headlines.md").read_text()
     assert headlines.count("\n|") >= 3 and "corrected" in headlines
+    from fowt.pipeline import products
+
+    made = {p.name for p in products.of_scope(products.COMPARISON) if (workdir / "results" / p.path).exists()}
+    assert made == {p.name for p in products.of_scope(products.COMPARISON)}
+    catalog = json.loads((workdir / "results" / "catalog" / "catalog.json").read_text())
+    children = [link["href"] for link in catalog["links"] if link["rel"] == "child"]
+    assert sorted(children) == ["../corrected/catalog/catalog.json", "../paper/catalog/catalog.json"]
+    assert any(link["rel"] == "item" for link in catalog["links"])
 
 
 def test_adding_a_study_simulates_only_that_study(studies_run, tmp_path):

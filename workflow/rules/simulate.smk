@@ -36,6 +36,8 @@ rule simulation_spec:
                 "simulation_hash": SIM_HASH,
                 "rotor_table": STUDY.rotor.label,
                 "rotor_table_license": STUDY.rotor.license,
+                # what a diverged trial does (not hashed: a block is the same either way unless one diverged)
+                "diverged_trials": STUDY.diverged_trials,
                 # settings the rotor table overrules, as requested (beside the integrated ones in "simulation")
                 **({"physics_requested": STUDY.physics_adjustments()} if STUDY.physics_adjustments() else {}),
             }

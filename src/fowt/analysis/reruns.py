@@ -95,6 +95,8 @@ class SimulationSetup:
     rotor_table: RotorTable | None = None
     wave_phases: str = "seedsequence"
     root_seed: int = 0
+    #: a re-run that diverges stops the stage (``stop``) or is left out of its family (``exclude``)
+    diverged: str = "stop"
 
     @classmethod
     def from_attrs(cls, attrs: Mapping[str, Any], rotor_table: RotorTable | None = None) -> SimulationSetup:
@@ -254,10 +256,12 @@ def run_reruns(
     wind = np.stack([wind_of(s) for s in plan.runs])
     sea = [waves_of(s) for s in plan.runs]
     batch = simulate_series(wind, sea, physics=setup.physics, run=run, rotor_table=setup.rotor_table,
-                            threads=threads, progress=False)
+                            threads=threads, progress=False, diverged=setup.diverged)
+    diverged = {entry["trial"] for entry in batch.attrs.pop("diverged_trials", [])}
     out: dict[str, xr.Dataset] = {}
     for family in FAMILIES:
-        index = [i for i, s in enumerate(plan.runs) if s.family == family]
+        members = [i for i, s in enumerate(plan.runs) if s.family == family]
+        index = [i for i in members if i not in diverged]
         if not index:
             continue
         specs = [plan.runs[i] for i in index]
@@ -272,6 +276,7 @@ def run_reruns(
         )
         ds.attrs.update(
             family=family,
+            diverged_realizations=len(members) - len(index),
             event_trial=plan.trial,
             window_start_s=plan.window[0],
             window_end_s=plan.window[1],
@@ -319,12 +324,15 @@ def population_reruns(
         wind = np.stack([trial_wind_mps(w, setup.environment, setup.run) for _, w, _ in specs])
         sea = [trial_wave_field(v, setup.physics, setup.environment, setup.wave_phases) for _, _, v in specs]
         batch = simulate_series(wind, sea, physics=setup.physics, run=setup.run, rotor_table=setup.rotor_table,
-                                threads=threads, progress=False)
+                                threads=threads, progress=False, diverged=setup.diverged)
+        # a trial is left out when either of its re-runs diverged (the pairs must stay whole)
+        diverged = {entry["trial"] % len(chunk) for entry in batch.attrs.pop("diverged_trials", [])}
+        kept = [i for i in range(len(chunk)) if i not in diverged]
         # float32 like the stored originals, so that no share reflects the store's rounding
         batch = batch.assign_coords(trial=[t for t, _, _ in specs]).astype(np.float32)
         measures = trial_measures(batch, envelope_window_s)
-        same_wind.append(measures.iloc[:len(chunk)])
-        same_waves.append(measures.iloc[len(chunk):])
+        same_wind.append(measures.iloc[:len(chunk)].iloc[kept])
+        same_waves.append(measures.iloc[len(chunk):].iloc[kept])
         if progress is not None:
             progress(first + len(chunk), len(rows))
     return pd.concat(same_wind), pd.concat(same_waves)

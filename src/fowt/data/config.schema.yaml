@@ -222,6 +222,13 @@ properties:
     default: 1
     minimum: 1
     maximum: 1024
+  diverged_trials:
+    description: 'A trial that leaves the model''s envelope stops its job with an error naming it (stop), or is
+      excluded: its values NaN, its trial and reason in the store, left out of every statistic (exclude). Not part
+      of the simulation hash: a block is the same either way unless a trial diverged.'
+    type: string
+    enum: [stop, exclude]
+    default: stop
   analysis:
     description: Settings of the analyses; changing them never re-runs a simulation.
     type: object

@@ -42,6 +42,10 @@ PEAK_PERIOD_S = (1.0, 30.0)
 #: The wave band's ends as multiples of the Pierson-Moskowitz peak frequency.
 WAVE_BAND_FPM = (0.01, 20.0)
 
+#: What a trajectory that leaves :data:`TRAJECTORY_ENVELOPE` does: ``stop`` the run with an error
+#: naming it, or ``exclude`` it (its values NaN, its trial and reason in a ``diverged_trials`` attribute).
+DIVERGED_MODES: tuple[str, ...] = ("stop", "exclude")
+
 #: Bounds of a trajectory (output frame and units of fowt.variables) beyond which it has left the
 #: model's validity: a surge or heave beyond the tendons' geometry (151.73 m unstretched, anchors
 #: 27 m off the axis), a platform pitch of tens of degrees, a rotor spinning at five times rated.

@@ -302,11 +302,15 @@ def _regex(product: Product) -> re.Pattern[str]:
     return re.compile("".join(parts))
 
 
-_REGEXES: dict[str, re.Pattern[str]] = {product.name: _regex(product) for product in PRODUCTS}
+#: The products of a study's results folder (the comparison's live beside the studies' folders).
+_REGEXES: dict[str, re.Pattern[str]] = {
+    product.name: _regex(product) for product in PRODUCTS if product.scope != COMPARISON
+}
 
 
 def identify(relative: str | os.PathLike) -> tuple[Product, dict[str, str]] | None:
-    """Which product the path ``relative`` (to ``results/``, ``/``-separated) is, and its fields; None if none.
+    """Which product of a study's results folder the path ``relative`` (to it, ``/``-separated) is,
+    and its fields; None if none.
 
     A file inside a folder product is not that product (``figures/gev/surge_max.png`` is None).
     """

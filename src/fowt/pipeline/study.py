@@ -33,7 +33,7 @@ from fowt.analysis.criteria import CATEGORIES, AttributionRule, EventCriteria
 from fowt.errors import FowtInputError
 from fowt.inputs.environment import Environment
 from fowt.inputs.waves import DEFAULT_PHASE_METHOD, PHASE_METHODS
-from fowt.model.limits import DERIVATIVE_GAIN
+from fowt.model.limits import DERIVATIVE_GAIN, DIVERGED_MODES
 from fowt.model.physics import PRESETS, Physics, effective_physics, preset
 from fowt.model.rotor import grid_is_fine, read_rotor_grid
 from fowt.model.rotor_sources import DEFAULT_ROTOR_TABLE, ROTOR_TABLE_CHOICES, RotorSource
@@ -396,6 +396,10 @@ class StudyConfig(Section):
     run: Annotated[RunSettings, BuiltBy(RunFields, build_dataclass(RunSettings))]
     threads: Integer = Field(
         1, ge=1, le=1024, description="Numba threads per simulation job (Snakemake runs cores/threads jobs at once).")
+    diverged_trials: Literal[DIVERGED_MODES] = Field(  # type: ignore[valid-type]
+        "stop", description="A trial that leaves the model's envelope stops its job with an error naming it (stop), "
+        "or is excluded: its values NaN, its trial and reason in the store, left out of every statistic (exclude). "
+        "Not part of the simulation hash: a block is the same either way unless a trial diverged.")
     analysis: AnalysisSettings
     studies: Annotated[Mapping[str, StudyVariant], AfterValidator(_study_names)] = Field(
         default_factory=dict,
@@ -583,11 +587,12 @@ class StudyConfig(Section):
     def reruns_spec(self) -> dict[str, Any]:
         """What one event's re-runs and verdict depend on (besides the event, the ensemble and the rotor table)."""
         return {"realizations": self.reruns.realizations, "baseline_trials": self.reruns.population_trials,
-                "attribution": plain(self.reruns.attribution)}
+                "attribution": plain(self.reruns.attribution), "diverged_trials": self.diverged_trials}
 
     def population_spec(self) -> dict[str, Any]:
         """What the ensemble's attribution depends on (besides the ensemble and the rotor table)."""
-        return {"population_trials": self.reruns.population_trials, "attribution": plain(self.reruns.attribution)}
+        return {"population_trials": self.reruns.population_trials, "attribution": plain(self.reruns.attribution),
+                "diverged_trials": self.diverged_trials}
 
     def loads_spec(self) -> dict[str, Any]:
         return plain(self.analysis.loads)
@@ -608,6 +613,7 @@ class StudyConfig(Section):
             "rotor_table": self.rotor.label,
             "rotor_table_sha256": self.rotor.sha256,
             "threads": self.threads,
+            "diverged_trials": self.diverged_trials,
             "analysis": {name: plain(getattr(self.analysis, name)) for name in ANALYSIS_KEYS},
         }
 

@@ -8,6 +8,7 @@ product (:func:`fowt.analysis.attribution.population_shares`).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
@@ -60,6 +61,7 @@ def attribution(*, ensemble: str, rotor_table: str, spec_json: str, output: str,
     count = int(setting(spec, "population_trials"))
     trials = store.open_ensemble(ensemble)
     setup = SimulationSetup.from_attrs(trials.attrs, load_rotor(rotor_table, trials.attrs.get("rotor_table_sha256")))
+    setup = dataclasses.replace(setup, diverged=spec.get("diverged_trials", "stop"))
     sample = population_sample(trials["trial"].values, count, setup.root_seed)
     stored = trials.sel(trial=sample)
     seeds = stored[["wind_seed", "wave_seed"]].to_dataframe().reset_index()[["trial", "wind_seed", "wave_seed"]]
@@ -73,6 +75,9 @@ def attribution(*, ensemble: str, rotor_table: str, spec_json: str, output: str,
     same_wind, same_waves = population_reruns(seeds, setup, threads=threads, envelope_window_s=rule.envelope_window_s,
                                               progress=progress)
     elapsed = time.perf_counter() - started
+    if len(same_wind) < len(original):  # diverged_trials: exclude left out the trials of a diverged re-run
+        log(f"attribution: {len(original) - len(same_wind)} sampled trials left out: one of their re-runs diverged")
+        original = original.loc[same_wind.index]
     shares = population_shares(original, same_wind, same_waves, rule)
     measures = {"original": original, "same_wind": same_wind, "same_waves": same_waves}
     ds = with_cf(_dataset(measures, shares, rule.confidence), ATTRIBUTION_CF, "attribution")

@@ -88,7 +88,7 @@ def compare_studies(
     if baseline not in folders:
         raise FowtInputError(f"--baseline: {baseline!r} is not one of the studies ({', '.join(folders)})")
     groups = list(setting(spec, "findings"))
-    loaded = [study_products(name, folder, groups) for name, folder in folders.items()]
+    loaded, excluded = common_trials([study_products(name, folder, groups) for name, folder in folders.items()])
     result = compare_many(
         loaded, baseline,
         return_periods=[float(p) for p in setting(spec, "return_periods")],
@@ -101,7 +101,7 @@ def compare_studies(
     result = result[result["group"].isin(groups)].reset_index(drop=True)
     n_trials = int(loaded[0].ensemble.sizes["trial"])
     store.write_text_atomic(table, result.to_csv(index=False))
-    store.write_text_atomic(summary, summary_markdown(result, baseline))
+    store.write_text_atomic(summary, summary_markdown(result, baseline, excluded))
     loads = {name: _load_row(folder) for name, folder in folders.items()} if "loads" in groups else {}
     store.write_text_atomic(headlines, headlines_markdown(
         result, baseline, dict(setting(spec, "descriptions")), headline_period(setting(spec, "return_periods"), n_trials),
@@ -114,9 +114,40 @@ def compare_studies(
         + ", ".join(f"{count} {verdict}" for verdict, count in verdicts.items()) + f" -> {Path(table).parent}")
 
 
-def summary_markdown(result: Any, baseline: str) -> str:
-    """The findings as Markdown: per study, one line per finding, grouped."""
+def common_trials(studies: Sequence[Any]) -> tuple[list[Any], dict[str, list[int]]]:
+    """The studies restricted to the trials every one of them kept, and each study's diverged
+    trials (a study run with ``diverged_trials: exclude`` leaves them out of its ensemble)."""
+    import dataclasses
+
+    import numpy as np
+
+    from fowt import store
+
+    diverged = {s.name: sorted(entry["trial"] for entry in store.diverged_trials(s.ensemble.attrs)) for s in studies}
+    kept = np.asarray(sorted(set.intersection(*(set(s.ensemble["trial"].values.tolist()) for s in studies))))
+    if all(s.ensemble.sizes["trial"] == kept.size for s in studies):
+        return list(studies), diverged
+    restricted = []
+    for s in studies:
+        parts = {"ensemble": s.ensemble.sel(trial=kept)}
+        if s.extremes is not None and "trial" in s.extremes.dims:
+            parts["extremes"] = s.extremes.sel(trial=kept)
+        restricted.append(dataclasses.replace(s, **parts))
+    log(f"comparison: on the {kept.size} trials every study kept; diverged: "
+        + ", ".join(f"{name} {len(trials)}" for name, trials in diverged.items() if trials))
+    return restricted, diverged
+
+
+def summary_markdown(result: Any, baseline: str, diverged: dict[str, list[int]] | None = None) -> str:
+    """The findings as Markdown: per study, one line per finding, grouped; first, the trials that
+    diverged in some study and were left out of every study's side of the comparison."""
     lines = [f"# The studies against {baseline}", ""]
+    lost = {name: trials for name, trials in (diverged or {}).items() if trials}
+    if lost:
+        lines += ["Trials whose trajectory diverged (left the model's envelope) and are left out of every "
+                  "study's side of the comparison: " + "; ".join(
+                      f"{name}: {len(trials)} ({', '.join(map(str, trials[:10]))}{', ...' if len(trials) > 10 else ''})"
+                      for name, trials in lost.items()) + ".", ""]
     for study, rows in result.groupby("study", sort=False):
         lines += [f"## {study}", ""]
         for group, group_rows in rows.groupby("group", sort=False):

@@ -9,6 +9,7 @@ was keeps its products, and one that changes gets new ones. The per-event files 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import inspect
 import json
 import os
@@ -296,6 +297,7 @@ def event_reruns(
     stored = _trial_of(trials, event)
     event = _with_stored_seeds(event, stored)
     setup = SimulationSetup.from_attrs(trials.attrs, load_rotor(rotor_table, trials.attrs.get("rotor_table_sha256")))
+    setup = dataclasses.replace(setup, diverged=spec.get("diverged_trials", "stop"))
     started = time.perf_counter()
     families = run_reruns(event, setup, realizations, original=stored, threads=threads)
     elapsed = time.perf_counter() - started

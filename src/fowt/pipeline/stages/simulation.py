@@ -133,6 +133,7 @@ def simulate_block(
         wave_phases=simulation["wave_phases"],
         threads=threads,
         progress=not no_progress,
+        diverged=document.get("diverged_trials", "stop"),
     )
     elapsed = time.perf_counter() - started
     attrs = {
@@ -144,6 +145,8 @@ def simulate_block(
         "block_stop": stop,
     }
     store.write_block(ds, output, attrs=attrs)
+    for entry in store.diverged_trials(ds.attrs):
+        log(f"simulate: excluded {entry['reason']}")
     log(f"simulate: {len(trials)} trials in {elapsed:.1f} s -> {output}")
 
 
