@@ -5,6 +5,8 @@
 # headline numbers need is made (comparison.study_products: false).
 n_trials: 500
 block_size: 250
+# A switch alone can drive the rotor backwards in a rare trial (docs/studies.md): exclude, not stop.
+diverged_trials: exclude
 studies:
   paper:
     description: the authors' model, quirk for quirk
