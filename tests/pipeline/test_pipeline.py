@@ -214,7 +214,7 @@ def test_every_rule_has_log_benchmark_and_calls_fowt():
     text = "\n".join(p.read_text() for p in sorted((REPO / "workflow" / "rules").glob("*.smk")))
     bodies = re.split(r"^(?:rule|checkpoint) (\w+):\n", text, flags=re.MULTILINE)[1:]
     rules = dict(zip(bodies[::2], bodies[1::2]))
-    assert set(rules) == ALL_RULES | {"studies", "comparison"}
+    assert set(rules) == ALL_RULES | {"studies", "comparison", "studies_catalog"}
     for name, body in rules.items():
         assert "    log:" in body and "    benchmark:" in body, name
         shell = body.split("    shell:", 1)[1]
