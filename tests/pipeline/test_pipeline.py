@@ -226,7 +226,7 @@ def test_every_rule_has_log_benchmark_and_calls_fowt():
             assert f'include: "workflow/rules/{smk.name}"' in snakefile
         else:
             assert f'include: "rules/{smk.name}"' in study, smk.name
-    assert re.findall(r"^rule (\w+):", snakefile, flags=re.MULTILINE) == ["all"]
+    assert re.findall(r"^rule (\w+):", snakefile, flags=re.MULTILINE) == ["all", "ensembles"]
 
 
 # ----------------------------------------------------------------------------------------------
