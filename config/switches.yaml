@@ -1,9 +1,9 @@
 # fowt: the effect of each switch of the corrected preset alone (docs/physics.md, "Each switch alone").
 #   ./dev switches      (snakemake -c2 --configfile config/switches.yaml, then the table into docs/physics.md)
 # Merged on top of config/config.yaml: the paper's study and one study per switch, each the paper's
-# model with that one switch flipped to its corrected value, on the same 500 trials. Only what the
+# model with that one switch flipped to its corrected value, on the same 250 trials. Only what the
 # headline numbers need is made (comparison.study_products: false).
-n_trials: 500
+n_trials: 250
 block_size: 250
 # A switch alone can drive the rotor backwards in a rare trial (docs/studies.md): exclude, not stop.
 diverged_trials: exclude
