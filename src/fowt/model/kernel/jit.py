@@ -37,6 +37,18 @@ def _configure_numba() -> None:
 
 _configure_numba()
 
+
+def _vector_doubles() -> int:
+    """float64 values per SIMD register of the CPU numba compiles for (its feature string, as configured)."""
+    features = (numba.config.CPU_FEATURES or llvm.get_host_cpu_features().flatten()).split(",")
+    if "+avx512f" in features and "+prefer-256-bit" not in features:
+        return 8
+    return 4 if "+avx" in features else 2
+
+
+#: float64 values per SIMD register: the wave sums size their lane blocks by it.
+VECTOR_DOUBLES = _vector_doubles()
+
 OPTIONS: dict[str, object] = {"cache": True, "error_model": "numpy"}
 
 

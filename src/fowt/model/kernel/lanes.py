@@ -5,6 +5,9 @@ is an array over the group's lanes, so the hot loops run as SIMD across trajecto
 live on the stack, where LLVM knows they alias nothing, which is what lets those loops vectorize.
 A lane's arithmetic never depends on the other lanes, so a trajectory's result is bitwise the
 same whatever its position in a group.
+
+The wave sums run over a group in blocks of lanes sized to the SIMD registers
+(:data:`PRODUCT_BLOCK`, :data:`KINEMATICS_BLOCK`), so that their running values stay in registers.
 """
 
 from __future__ import annotations
@@ -15,14 +18,18 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from fowt.model.kernel.jit import inline_uncached
+from fowt.model.kernel.jit import VECTOR_DOUBLES, inline_uncached
 from fowt.model.kernel.layout import MAX_COMPONENTS
 
 LANES = 16
 
-
-
-# Parameter vector layout (float64), built by fowt.model.integrate.kernel_parameters.
+#: Lanes of one pass of the phasor recurrence (:func:`fowt.model.kernel.wave_sums.wave_products`): its
+#: 7 running values take two registers each, two independent chains that hide the latency of a
+#: complex multiplication, and still nearly fit the 16 registers of AVX2.
+PRODUCT_BLOCK = min(LANES, 2 * VECTOR_DOUBLES)
+#: Lanes of one pass of the kinematics sums (:func:`fowt.model.kernel.wave_sums.wave_kinematics`): its
+#: 14 running sums and depth factors take one register each; wider, they spill to memory.
+KINEMATICS_BLOCK = min(LANES, VECTOR_DOUBLES)
 
 
 def stack_allocator(rows: int):

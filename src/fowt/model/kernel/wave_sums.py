@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from fowt.model.kernel.jit import inline
-from fowt.model.kernel.lanes import LANES, stack_6, stack_7, stack_8
+from fowt.model.kernel.lanes import KINEMATICS_BLOCK, LANES, PRODUCT_BLOCK, stack_6, stack_7, stack_8
 from fowt.model.kernel.layout import P_DEPTH_QUIRK, P_WAVE_DF, P_WAVE_DIRECTION, P_WAVE_F0, P_WAVE_KAPPA
 
 _PI = math.pi
@@ -76,25 +76,26 @@ def wave_products(
             _phasor_start(prm, t, x_lane[lane], direction)
         )
         state[6, lane] = 0.0
-    for j in range(weights.size):
-        w = weights[j]
-        for lane in range(LANES):
-            kr = k_re[j, lane]
-            ki = k_im[j, lane]
-            pr = state[0, lane]
-            pi = state[1, lane]
-            yi = kr * pi + ki * pr
-            y_re[j, lane] = kr * pr - ki * pi
-            y_im[j, lane] = yi
-            state[6, lane] += w * yi
-            rr = state[2, lane]
-            ri = state[3, lane]
-            state[0, lane] = pr * rr - pi * ri
-            state[1, lane] = pr * ri + pi * rr
-            gr = state[4, lane]
-            gi = state[5, lane]
-            state[2, lane] = rr + (rr * gr - ri * gi)
-            state[3, lane] = ri + (rr * gi + ri * gr)
+    for first in range(0, LANES, PRODUCT_BLOCK):
+        for j in range(weights.size):
+            w = weights[j]
+            for lane in range(first, first + PRODUCT_BLOCK):
+                kr = k_re[j, lane]
+                ki = k_im[j, lane]
+                pr = state[0, lane]
+                pi = state[1, lane]
+                yi = kr * pi + ki * pr
+                y_re[j, lane] = kr * pr - ki * pi
+                y_im[j, lane] = yi
+                state[6, lane] += w * yi
+                rr = state[2, lane]
+                ri = state[3, lane]
+                state[0, lane] = pr * rr - pi * ri
+                state[1, lane] = pr * ri + pi * rr
+                gr = state[4, lane]
+                gi = state[5, lane]
+                state[2, lane] = rr + (rr * gr - ri * gi)
+                state[3, lane] = ri + (rr * gi + ri * gr)
     for lane in range(LANES):
         elevation[lane] = state[6, lane]
 
@@ -142,27 +143,28 @@ def wave_kinematics(
             depth[0, lane], depth[1, lane], depth[2, lane] = _depth_start(prm, z0[lane])
         for q in range(8):
             acc[q, lane] = 0.0
-    for j in range(omegas.size):
-        om = omegas[j]
-        for lane in range(LANES):
-            yr = y_re[j, lane]
-            yi = y_im[j, lane]
-            e0 = depth[0, lane]
-            e1 = depth[3, lane]
-            acc[0, lane] += e0 * yi
-            acc[1, lane] += e0 * yr
-            acc[2, lane] += om * (e0 * yr)
-            acc[3, lane] -= om * (e0 * yi)
-            acc[4, lane] += e1 * yi
-            acc[5, lane] += e1 * yr
-            acc[6, lane] += om * (e1 * yr)
-            acc[7, lane] -= om * (e1 * yi)
-            s0 = depth[1, lane]
-            s1 = depth[4, lane]
-            depth[0, lane] = e0 * s0
-            depth[1, lane] = s0 + s0 * depth[2, lane]
-            depth[3, lane] = e1 * s1
-            depth[4, lane] = s1 + s1 * depth[5, lane]
+    for first in range(0, LANES, KINEMATICS_BLOCK):
+        for j in range(omegas.size):
+            om = omegas[j]
+            for lane in range(first, first + KINEMATICS_BLOCK):
+                yr = y_re[j, lane]
+                yi = y_im[j, lane]
+                e0 = depth[0, lane]
+                e1 = depth[3, lane]
+                acc[0, lane] += e0 * yi
+                acc[1, lane] += e0 * yr
+                acc[2, lane] += om * (e0 * yr)
+                acc[3, lane] -= om * (e0 * yi)
+                acc[4, lane] += e1 * yi
+                acc[5, lane] += e1 * yr
+                acc[6, lane] += om * (e1 * yr)
+                acc[7, lane] -= om * (e1 * yi)
+                s0 = depth[1, lane]
+                s1 = depth[4, lane]
+                depth[0, lane] = e0 * s0
+                depth[1, lane] = s0 + s0 * depth[2, lane]
+                depth[3, lane] = e1 * s1
+                depth[4, lane] = s1 + s1 * depth[5, lane]
     for q in range(8):
         for lane in range(LANES):
             kin[q, lane] = acc[q, lane]
