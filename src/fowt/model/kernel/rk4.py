@@ -17,7 +17,7 @@ from numba import prange
 from fowt.model import constants as c
 from fowt.model.kernel.controller import paper_pid, scheduled_gains, standard_pid
 from fowt.model.kernel.jit import inline, jit
-from fowt.model.kernel.lanes import LANES, stack_7, stack_9, stack_12, stack_components
+from fowt.model.kernel.lanes import LANES, stack_7, stack_9, stack_12, stack_28, stack_components
 from fowt.model.kernel.layout import P_FIXED_PITCH, P_INCREMENTAL_PID, P_INITIAL_PITCH, P_OUTPUT_X
 from fowt.model.kernel.rhs import rhs_lanes
 from fowt.model.kernel.wave_sums import wave_products
@@ -59,17 +59,16 @@ def integrate_group(
     """RK4 for one group of LANES trajectories; ``trajectories[lane]`` is its row in ``out`` (−1: padding).
 
     ``wind[lane, i]`` is held during step i; the controller updates β after each step. Every work
-    array lives on the stack (:mod:`fowt.lanes`), so the wave sums vectorize across lanes.
+    array lives on the stack (:mod:`fowt.lanes`), so the wave sums vectorize across lanes. The four
+    stages of a step share one call of the right-hand side (a loop over the stages), so the
+    compiler builds and optimizes its large inlined body once rather than four times.
     """
     y_re = stack_components()
     y_im = stack_components()
     scratch = stack_12()
     x = stack_7()
     xs = stack_7()
-    k1 = stack_7()
-    k2 = stack_7()
-    k3 = stack_7()
-    k4 = stack_7()
+    slopes = stack_28()
     lane_state = stack_9()
     beta = lane_state[0]
     integral = lane_state[1]
@@ -97,54 +96,51 @@ def integrate_group(
             error_prev[lane] = x0[6] - c.RATED_ROTOR_SPEED_RADPS
             kp, _ = scheduled_gains(beta[lane])
             integral[lane] = beta[lane] - kp * c.GEARBOX_RATIO * error_prev[lane]
+    half = 0.5 * dt
     for i in range(n_steps + 1):
         t = i * dt
         for lane in range(LANES):
             wind_now[lane] = wind[lane, i]
-        rhs_lanes(prm, x, t, wind_now, beta, tsr_grid, pitch_grid_deg, cp, ct, waves_on, k_re, k_im,
-                  mean_weights, omegas, y_re, y_im, scratch, k1, tension)
-        if i >= first_output and (i - first_output) % stride == 0:
-            if waves_on:
-                wave_products(prm, t, x_out, k_re, k_im, point_weights, y_re, y_im, point_elevation)
-            _record(out, trajectories, (i - first_output) // stride, x, beta, wind_now, tension, k1[5],
-                    point_elevation)
+        for stage in range(4):
+            # k1 = f(x, t), k2 = f(x + dt/2 k1, t + dt/2), k3 = f(x + dt/2 k2, t + dt/2), k4 = f(x + dt k3, t + dt)
+            if stage == 0:
+                t_stage = t
+                for q in range(7):
+                    for lane in range(LANES):
+                        xs[q, lane] = x[q, lane]
+            else:
+                t_stage = t + half if stage < 3 else t + dt
+                weight = half if stage < 3 else dt
+                previous = slopes[7 * (stage - 1) : 7 * stage]
+                for q in range(7):
+                    for lane in range(LANES):
+                        xs[q, lane] = x[q, lane] + weight * previous[q, lane]
+            rhs_lanes(prm, xs, t_stage, wind_now, beta, tsr_grid, pitch_grid_deg, cp, ct, waves_on, k_re, k_im,
+                      mean_weights, omegas, y_re, y_im, scratch, slopes[7 * stage : 7 * stage + 7],
+                      tension if stage == 0 else tension_scratch)
+            if stage == 0:
+                if i >= first_output and (i - first_output) % stride == 0:
+                    if waves_on:
+                        wave_products(prm, t, x_out, k_re, k_im, point_weights, y_re, y_im, point_elevation)
+                    _record(out, trajectories, (i - first_output) // stride, x, beta, wind_now, tension, slopes[5],
+                            point_elevation)
+                if i == n_steps:
+                    break
         if i < n_steps:
-            _advance(prm, x, xs, k1, k2, k3, k4, t, dt, wind_now, beta, integral, error_prev, controlled,
-                     incremental, kd, tsr_grid, pitch_grid_deg, cp, ct, waves_on, k_re, k_im, mean_weights,
-                     omegas, y_re, y_im, scratch, tension_scratch)
+            _update(x, slopes, dt, beta, integral, error_prev, controlled, incremental, kd)
 
 
 @inline
-def _advance(
-    prm: np.ndarray, x: np.ndarray, xs: np.ndarray, k1: np.ndarray, k2: np.ndarray, k3: np.ndarray,
-    k4: np.ndarray, t: float, dt: float, wind_now: np.ndarray, beta: np.ndarray, integral: np.ndarray,
-    error_prev: np.ndarray, controlled: bool, incremental: bool, kd: np.ndarray, tsr_grid: np.ndarray,
-    pitch_grid_deg: np.ndarray, cp: np.ndarray, ct: np.ndarray, waves_on: bool, k_re: np.ndarray,
-    k_im: np.ndarray, mean_weights: np.ndarray, omegas: np.ndarray, y_re: np.ndarray, y_im: np.ndarray,
-    scratch: np.ndarray, tension_scratch: np.ndarray,
+def _update(
+    x: np.ndarray, slopes: np.ndarray, dt: float, beta: np.ndarray, integral: np.ndarray, error_prev: np.ndarray,
+    controlled: bool, incremental: bool, kd: np.ndarray,
 ) -> None:
-    """The rest of one RK4 step from k1 = f(x, t), then the controller update of β."""
-    half = 0.5 * dt
-    for q in range(7):
-        for lane in range(LANES):
-            xs[q, lane] = x[q, lane] + half * k1[q, lane]
-    rhs_lanes(prm, xs, t + half, wind_now, beta, tsr_grid, pitch_grid_deg, cp, ct, waves_on, k_re, k_im,
-              mean_weights, omegas, y_re, y_im, scratch, k2, tension_scratch)
-    for q in range(7):
-        for lane in range(LANES):
-            xs[q, lane] = x[q, lane] + half * k2[q, lane]
-    rhs_lanes(prm, xs, t + half, wind_now, beta, tsr_grid, pitch_grid_deg, cp, ct, waves_on, k_re, k_im,
-              mean_weights, omegas, y_re, y_im, scratch, k3, tension_scratch)
-    for q in range(7):
-        for lane in range(LANES):
-            xs[q, lane] = x[q, lane] + dt * k3[q, lane]
-    rhs_lanes(prm, xs, t + dt, wind_now, beta, tsr_grid, pitch_grid_deg, cp, ct, waves_on, k_re, k_im,
-              mean_weights, omegas, y_re, y_im, scratch, k4, tension_scratch)
+    """x ← x + dt/6 (k1 + 2 k2 + 2 k3 + k4) (``slopes`` rows 7(s−1) … 7s − 1 hold k_s), then the controller update of β."""
     for lane in range(LANES):
         rotor_pre = x[6, lane]
         for q in range(7):
             x[q, lane] = x[q, lane] + dt / 6.0 * (
-                k1[q, lane] + 2.0 * k2[q, lane] + 2.0 * k3[q, lane] + k4[q, lane]
+                slopes[q, lane] + 2.0 * slopes[7 + q, lane] + 2.0 * slopes[14 + q, lane] + slopes[21 + q, lane]
             )
         if controlled:
             if incremental:
