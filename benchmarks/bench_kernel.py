@@ -2,6 +2,11 @@
 
 Run on a quiet machine: ``python benchmarks/bench_kernel.py [--trajectories 64]``. The projection adds
 wind and wave synthesis and writing (float32 Zarr, as the pipeline stores it) to the kernel time.
+
+Where the study's shared folder sits beside the checkout, the same run also times the measured-limit
+kernel (``../shared/perf/limit_bench.py``, a yardstick outside fowt) on one core and on 2 threads, and
+prints fowt's paper preset beside it. The yardstick prints the wall time of 2 threads; confined to one
+CPU (its own process, ``sched_setaffinity``) that is the time of one core.
 """
 
 from __future__ import annotations
@@ -9,10 +14,14 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import subprocess
+import sys
 import tempfile
 import time
 import warnings
+from pathlib import Path
 
+import llvmlite.binding as llvm
 import numba
 import numpy as np
 
@@ -26,6 +35,7 @@ from fowt.model.trajectories import to_dataset
 from fowt.simulate import output_times_s, trial_seas, trial_winds_mps
 
 N_STUDY = 10_000
+YARDSTICK = Path(__file__).resolve().parents[2] / "shared" / "perf" / "limit_bench.py"
 
 
 def _timed(func) -> float:
@@ -34,7 +44,20 @@ def _timed(func) -> float:
     return time.perf_counter() - start
 
 
-def bench(physics_name: str, n: int) -> None:
+def yardstick_s(one_core: bool) -> float:
+    """The yardstick's seconds per trajectory: 2 threads' wall time, confined to one CPU if ``one_core``."""
+    env = {**os.environ, "NUMBA_NUM_THREADS": "2",
+           "NUMBA_CPU_FEATURES": llvm.get_host_cpu_features().flatten() + ",-prefer-256-bit"}
+    cpu = min(os.sched_getaffinity(0))
+    result = subprocess.run(
+        [sys.executable, str(YARDSTICK)], env=env, cwd=YARDSTICK.parent, capture_output=True, text=True, check=True,
+        preexec_fn=(lambda: os.sched_setaffinity(0, {cpu})) if one_core else None,
+    )
+    return float(result.stdout.split()[-1])
+
+
+def bench(physics_name: str, n: int) -> float:
+    """Prints the preset's figures; returns its seconds per trajectory on one core."""
     physics = presets.preset(physics_name)
     table = default_rotor_table()
     run = RunSettings()
@@ -69,6 +92,7 @@ def bench(physics_name: str, n: int) -> None:
     print(f"  wind + waves:       {synth / n * 1e3:.2f} ms per trajectory; writing: {writing * 1e3:.2f} ms")
     print(f"  10,000 trajectories on 2 cores, end to end: {projected_threads / 60:.1f} min "
           f"(2 threads in one process), {projected_jobs / 60:.1f} min (two single-threaded jobs)")
+    return one
 
 
 def main() -> None:
@@ -78,8 +102,15 @@ def main() -> None:
     print(f"numba {numba.__version__}, {numba.config.NUMBA_NUM_THREADS} threads available, "
           f"load average {os.getloadavg()[0]:.2f}")
     warnings.simplefilter("ignore", integ.CoarseTableWarning)
-    for name in ("paper", "corrected"):
-        bench(name, args.trajectories)
+    limit = None
+    if YARDSTICK.exists():
+        limit = yardstick_s(one_core=True), yardstick_s(one_core=False)
+        print(f"[yardstick] {YARDSTICK}: {limit[0]:.4f} s per trajectory on 1 core, {limit[1]:.4f} s wall on 2 threads")
+    one = {name: bench(name, args.trajectories) for name in ("paper", "corrected")}
+    print(f"corrected / paper on 1 core: {one['corrected'] / one['paper']:.2f}")
+    if limit is not None:
+        print(f"paper / yardstick on 1 core: {one['paper'] / limit[0]:.2f}")
+    print(f"load average at the end {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":
