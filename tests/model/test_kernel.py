@@ -298,6 +298,16 @@ def test_pitch_acceleration_switch():
     assert error.max() < 0.01 * np.abs(per_second).max()
 
 
+def test_kernel_cache_is_stamped_with_every_module_it_inlines():
+    """An edit to an inlined module (or the constants) must recompile the kernel, not reuse its cache."""
+    from fowt.model.kernel import jit as kernel_jit
+
+    names = {path.name for path in kernel_jit.KERNEL_SOURCES}
+    assert {"rk4.py", "rhs.py", "wave_sums.py", "lookup.py", "controller.py", "constants.py"} <= names
+    for function in (k.integrate_batch, k.integrate_group, rotor_coefficients):
+        assert function._cache._impl.locator.get_source_stamp() == kernel_jit.kernel_sources_digest()
+
+
 def test_physics_is_frozen_dataclass():
     with pytest.raises(dataclasses.FrozenInstanceError):
         presets.PAPER.double_drag = False  # type: ignore[misc]

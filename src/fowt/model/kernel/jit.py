@@ -9,7 +9,10 @@ its code generator (the user's environment variables win):
 The options of every compiled function (:data:`OPTIONS`):
 
 - ``cache=True``: the machine code is kept beside the sources, so later processes load it
-  instead of compiling (≈ 1 min once per checkout);
+  instead of compiling (once per checkout and machine). numba would judge a cached function fresh
+  by its own file alone, but a kernel function inlines the other kernel modules and the model's
+  constants: its cache is stamped with all of them (:func:`kernel_sources_digest`), so an edit to
+  any of them recompiles instead of reusing stale code;
 - ``error_model="numpy"``: a division by zero gives inf or nan as in NumPy instead of raising,
   which keeps the hot loops free of checks.
 
@@ -20,10 +23,14 @@ the batch driver ``parallel=True``.
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import os
+from pathlib import Path
 
 import llvmlite.binding as llvm
 import numba
+import numba.core.caching as numba_caching
 
 
 def _configure_numba() -> None:
@@ -48,6 +55,49 @@ def _vector_doubles() -> int:
 
 #: float64 values per SIMD register: the wave sums size their lane blocks by it.
 VECTOR_DOUBLES = _vector_doubles()
+
+_KERNEL_DIR = Path(__file__).resolve().parent
+#: What a compiled kernel function depends on: every kernel module and the model's constants.
+KERNEL_SOURCES = (*sorted(_KERNEL_DIR.glob("*.py")), _KERNEL_DIR.parent / "constants.py")
+
+
+@functools.cache
+def kernel_sources_digest() -> bytes:
+    """SHA-256 of :data:`KERNEL_SOURCES` (names and contents): the cache stamp of every kernel function."""
+    digest = hashlib.sha256()
+    for path in KERNEL_SOURCES:
+        digest.update(path.name.encode())
+        digest.update(path.read_bytes())
+    return digest.digest()
+
+
+class _KernelStamp:
+    """Cache locator mixin: kernel functions are stamped with :func:`kernel_sources_digest`."""
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if Path(py_file).resolve().parent != _KERNEL_DIR:
+            return None
+        return super().from_function(py_func, py_file)
+
+    def get_source_stamp(self) -> bytes:
+        return kernel_sources_digest()
+
+
+def _install_kernel_locators() -> None:
+    # numba ≥ 0.68 names them without the leading underscore
+    impl = getattr(numba_caching, "CacheImpl", None) or numba_caching._CacheImpl
+    locators = [
+        type(f"Kernel{base.__name__.lstrip('_')}", (_KernelStamp, base), {})
+        for base in (
+            getattr(numba_caching, "UserProvidedCacheLocator", None) or numba_caching._UserProvidedCacheLocator,
+            getattr(numba_caching, "InTreeCacheLocator", None) or numba_caching._InTreeCacheLocator,
+        )
+    ]
+    impl._locator_classes = [*locators, *impl._locator_classes]
+
+
+_install_kernel_locators()
 
 OPTIONS: dict[str, object] = {"cache": True, "error_model": "numpy"}
 
