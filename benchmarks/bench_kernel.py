@@ -1,7 +1,8 @@
 """Kernel speed: seconds per 2000 s trajectory (1 core, 2 threads), ns per RHS, 10,000-trial projection.
 
-Run on a quiet machine: ``python benchmarks/bench_kernel.py [--trajectories 64]``. The projection adds
-wind and wave synthesis and writing (float32 Zarr, as the pipeline stores it) to the kernel time.
+Run on a quiet machine: ``python benchmarks/bench_kernel.py [--trajectories 64] [--repeats 3]``; kernel
+timings keep the shortest of the repeats. The projection adds wind and wave synthesis and writing
+(float32 Zarr, as the pipeline stores it) to the kernel time.
 
 Where the study's shared folder sits beside the checkout, the same run also times the measured-limit
 kernel (``../shared/perf/limit_bench.py``, a yardstick outside fowt) on one core and on 2 threads, and
@@ -12,6 +13,7 @@ CPU (its own process, ``sched_setaffinity``) that is the time of one core.
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import shutil
 import subprocess
@@ -38,10 +40,14 @@ N_STUDY = 10_000
 YARDSTICK = Path(__file__).resolve().parents[2] / "shared" / "perf" / "limit_bench.py"
 
 
-def _timed(func) -> float:
-    start = time.perf_counter()
-    func()
-    return time.perf_counter() - start
+def _timed(func, repeats: int = 1) -> float:
+    """The shortest of ``repeats`` runs (s): on a shared machine the others only add other work's time."""
+    best = math.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        func()
+        best = min(best, time.perf_counter() - start)
+    return best
 
 
 def yardstick_s(one_core: bool) -> float:
@@ -56,7 +62,7 @@ def yardstick_s(one_core: bool) -> float:
     return float(result.stdout.split()[-1])
 
 
-def bench(physics_name: str, n: int) -> float:
+def bench(physics_name: str, n: int, repeats: int) -> float:
     """Prints the preset's figures; returns its seconds per trajectory on one core."""
     physics = presets.preset(physics_name)
     table = default_rotor_table()
@@ -68,9 +74,9 @@ def bench(physics_name: str, n: int) -> float:
     seas = trial_seas(seeds["wave_seed"], physics, environment, "seedsequence")
     synth = time.perf_counter() - start
     integ.integrate(physics, table, RunSettings(duration_s=1.0, spin_up_s=0.0), wind[:1], seas[:1])
-    one = _timed(lambda: integ.integrate(physics, table, run, wind, seas, threads=1)) / n
+    one = _timed(lambda: integ.integrate(physics, table, run, wind, seas, threads=1), repeats) / n
     holder: dict[str, np.ndarray] = {}
-    two = _timed(lambda: holder.update(raw=integ.integrate(physics, table, run, wind, seas, threads=2))) / n
+    two = _timed(lambda: holder.update(raw=integ.integrate(physics, table, run, wind, seas, threads=2)), repeats) / n
     folder = tempfile.mkdtemp()
     try:
         def write() -> None:
@@ -98,6 +104,7 @@ def bench(physics_name: str, n: int) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--trajectories", type=int, default=64)
+    parser.add_argument("--repeats", type=int, default=3, help="kernel timings keep the shortest of this many runs")
     args = parser.parse_args()
     print(f"numba {numba.__version__}, {numba.config.NUMBA_NUM_THREADS} threads available, "
           f"load average {os.getloadavg()[0]:.2f}")
@@ -106,7 +113,7 @@ def main() -> None:
     if YARDSTICK.exists():
         limit = yardstick_s(one_core=True), yardstick_s(one_core=False)
         print(f"[yardstick] {YARDSTICK}: {limit[0]:.4f} s per trajectory on 1 core, {limit[1]:.4f} s wall on 2 threads")
-    one = {name: bench(name, args.trajectories) for name in ("paper", "corrected")}
+    one = {name: bench(name, args.trajectories, args.repeats) for name in ("paper", "corrected")}
     print(f"corrected / paper on 1 core: {one['corrected'] / one['paper']:.2f}")
     if limit is not None:
         print(f"paper / yardstick on 1 core: {one['paper'] / limit[0]:.2f}")
