@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
+import numba
 import numpy as np
 import pytest
 
@@ -119,6 +121,19 @@ def test_wave_recurrence_matches_direct_sums(physics):
             mean, kinematics = _direct_sums(fields[lane], x[lane], z0[lane], z1[lane], t)
             assert abs(elevation[lane] - mean) < 1e-11
             np.testing.assert_allclose(kin[:, lane], kinematics, rtol=0, atol=1e-11)
+
+
+@pytest.mark.parametrize("scale", [1e-9, 1.0, 40.0, 3000.0, 1e6])
+def test_call_free_sin_cos_matches_math(scale):
+    """The kernel's arithmetic sin/cos vs math, within one unit of the last place of 1 (relative for tiny
+    angles): pitch angles, the chirp's tiny angles and phases 2π f t up to long times."""
+    from fowt.model.kernel.trig import sin_cos
+
+    compiled = numba.njit(lambda x: sin_cos(x))
+    for x in np.random.default_rng(13).uniform(-scale, scale, 2000):
+        sine, cosine = compiled(x)
+        assert abs(sine - math.sin(x)) <= 2.3e-16 and abs(cosine - math.cos(x)) <= 2.3e-16
+        assert abs(sine - math.sin(x)) <= 2.3e-16 * abs(math.sin(x)) or scale >= 1.0
 
 
 def test_nearest_lookup_matches_reference(aerodyn):

@@ -26,6 +26,7 @@ from fowt.model.kernel.layout import (
     P_WAVE_DIRECTION,
 )
 from fowt.model.kernel.lookup import rotor_coefficients
+from fowt.model.kernel.trig import sin_cos
 from fowt.model.kernel.wave_sums import wave_kinematics, wave_products
 
 _BUOY_AREA = math.pi * c.FLOATER_RADIUS_M**2
@@ -100,8 +101,7 @@ def _rhs_point(
 ) -> None:
     """Forces and the 3×3 mass solve for one trajectory, given the wave sums."""
     zeta, v_zeta, eta, v_eta, alpha, omega, rotor = x[0], x[1], x[2], x[3], x[4], x[5], x[6]
-    s = math.sin(alpha)
-    co = math.cos(alpha)
+    s, co = sin_cos(alpha)
 
     # Buoyancy (§3.2), with the tower part above the floater top.
     submerged = mean_elevation_m + eta + c.BS_TO_BOTTOM_M

@@ -20,17 +20,9 @@ import numpy as np
 from fowt.model.kernel.jit import inline
 from fowt.model.kernel.lanes import KINEMATICS_BLOCK, LANES, PRODUCT_BLOCK, stack_6, stack_7, stack_8
 from fowt.model.kernel.layout import P_DEPTH_QUIRK, P_WAVE_DF, P_WAVE_DIRECTION, P_WAVE_F0, P_WAVE_KAPPA
+from fowt.model.kernel.trig import sin_cos
 
 _PI = math.pi
-
-
-@inline
-def _sin_small(a: float) -> float:
-    """sin a; the series to a⁷ is exact to rounding for |a| < 1e-3, where a call would be wasted."""
-    if abs(a) >= 1e-3:
-        return math.sin(a)
-    a2 = a * a
-    return a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0)))
 
 
 @inline
@@ -49,14 +41,16 @@ def _phasor_start(prm: np.ndarray, t: float, x: float, direction: float) -> tupl
     """P_0, R_0 and g = e^{2iA} − 1 of the recurrence for θ_j − φ_j = C + B j + A j² at (x, t).
 
     A = −d κ Δf² x, B = 2π Δf t − 2 d κ f0 Δf x, C = 2π f0 t − d κ f0² x, with κ = (2π)²/g;
-    Re g = −2 sin² A avoids the cancellation of cos 2A − 1.
+    Re g = −2 sin² A avoids the cancellation of cos 2A − 1, and Im g = sin 2A = 2 sin A cos A.
     """
     f0, df, kappa = prm[P_WAVE_F0], prm[P_WAVE_DF], prm[P_WAVE_KAPPA]
     a = -direction * kappa * df * df * x
     b = 2.0 * _PI * df * t - 2.0 * direction * kappa * f0 * df * x
     cc = 2.0 * _PI * f0 * t - direction * kappa * f0 * f0 * x
-    sin_a = _sin_small(a)
-    return math.cos(cc), math.sin(cc), math.cos(a + b), math.sin(a + b), -2.0 * sin_a * sin_a, _sin_small(2.0 * a)
+    sin_c, cos_c = sin_cos(cc)
+    sin_ab, cos_ab = sin_cos(a + b)
+    sin_a, cos_a = sin_cos(a)
+    return cos_c, sin_c, cos_ab, sin_ab, -2.0 * sin_a * sin_a, 2.0 * sin_a * cos_a
 
 
 @inline
