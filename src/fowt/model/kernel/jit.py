@@ -85,7 +85,7 @@ class _KernelStamp:
 
 
 def _install_kernel_locators() -> None:
-    # numba ≥ 0.68 names them without the leading underscore
+    # recent numba names them without the leading underscore, older releases with it
     impl = getattr(numba_caching, "CacheImpl", None) or numba_caching._CacheImpl
     locators = [
         type(f"Kernel{base.__name__.lstrip('_')}", (_KernelStamp, base), {})
