@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
+import numba
 import numpy as np
 import pytest
 
@@ -119,6 +121,19 @@ def test_wave_recurrence_matches_direct_sums(physics):
             mean, kinematics = _direct_sums(fields[lane], x[lane], z0[lane], z1[lane], t)
             assert abs(elevation[lane] - mean) < 1e-11
             np.testing.assert_allclose(kin[:, lane], kinematics, rtol=0, atol=1e-11)
+
+
+@pytest.mark.parametrize("scale", [1e-9, 1.0, 40.0, 3000.0, 1e6])
+def test_call_free_sin_cos_matches_math(scale):
+    """The kernel's arithmetic sin/cos vs math, within one unit of the last place of 1 (relative for tiny
+    angles): pitch angles, the chirp's tiny angles and phases 2π f t up to long times."""
+    from fowt.model.kernel.trig import sin_cos
+
+    compiled = numba.njit(lambda x: sin_cos(x))
+    for x in np.random.default_rng(13).uniform(-scale, scale, 2000):
+        sine, cosine = compiled(x)
+        assert abs(sine - math.sin(x)) <= 2.3e-16 and abs(cosine - math.cos(x)) <= 2.3e-16
+        assert abs(sine - math.sin(x)) <= 2.3e-16 * abs(math.sin(x)) or scale >= 1.0
 
 
 def test_nearest_lookup_matches_reference(aerodyn):
@@ -296,6 +311,16 @@ def test_pitch_acceleration_switch():
     assert fixed.pitch_acceleration.attrs["units"] == "degree s-2"
     error = np.abs(fixed.pitch_acceleration.values[0] - per_second)[1:-1]
     assert error.max() < 0.01 * np.abs(per_second).max()
+
+
+def test_kernel_cache_is_stamped_with_every_module_it_inlines():
+    """An edit to an inlined module (or the constants) must recompile the kernel, not reuse its cache."""
+    from fowt.model.kernel import jit as kernel_jit
+
+    names = {path.name for path in kernel_jit.KERNEL_SOURCES}
+    assert {"rk4.py", "rhs.py", "wave_sums.py", "lookup.py", "controller.py", "constants.py"} <= names
+    for function in (k.integrate_batch, k.integrate_group, rotor_coefficients):
+        assert function._cache._impl.locator.get_source_stamp() == kernel_jit.kernel_sources_digest()
 
 
 def test_physics_is_frozen_dataclass():

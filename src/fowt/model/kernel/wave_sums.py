@@ -18,19 +18,11 @@ import math
 import numpy as np
 
 from fowt.model.kernel.jit import inline
-from fowt.model.kernel.lanes import LANES, stack_6, stack_7, stack_8
+from fowt.model.kernel.lanes import KINEMATICS_BLOCK, LANES, PRODUCT_BLOCK, stack_6, stack_7, stack_8
 from fowt.model.kernel.layout import P_DEPTH_QUIRK, P_WAVE_DF, P_WAVE_DIRECTION, P_WAVE_F0, P_WAVE_KAPPA
+from fowt.model.kernel.trig import sin_cos
 
 _PI = math.pi
-
-
-@inline
-def _sin_small(a: float) -> float:
-    """sin a; the series to a⁷ is exact to rounding for |a| < 1e-3, where a call would be wasted."""
-    if abs(a) >= 1e-3:
-        return math.sin(a)
-    a2 = a * a
-    return a * (1.0 - a2 / 6.0 * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0)))
 
 
 @inline
@@ -49,14 +41,16 @@ def _phasor_start(prm: np.ndarray, t: float, x: float, direction: float) -> tupl
     """P_0, R_0 and g = e^{2iA} − 1 of the recurrence for θ_j − φ_j = C + B j + A j² at (x, t).
 
     A = −d κ Δf² x, B = 2π Δf t − 2 d κ f0 Δf x, C = 2π f0 t − d κ f0² x, with κ = (2π)²/g;
-    Re g = −2 sin² A avoids the cancellation of cos 2A − 1.
+    Re g = −2 sin² A avoids the cancellation of cos 2A − 1, and Im g = sin 2A = 2 sin A cos A.
     """
     f0, df, kappa = prm[P_WAVE_F0], prm[P_WAVE_DF], prm[P_WAVE_KAPPA]
     a = -direction * kappa * df * df * x
     b = 2.0 * _PI * df * t - 2.0 * direction * kappa * f0 * df * x
     cc = 2.0 * _PI * f0 * t - direction * kappa * f0 * f0 * x
-    sin_a = _sin_small(a)
-    return math.cos(cc), math.sin(cc), math.cos(a + b), math.sin(a + b), -2.0 * sin_a * sin_a, _sin_small(2.0 * a)
+    sin_c, cos_c = sin_cos(cc)
+    sin_ab, cos_ab = sin_cos(a + b)
+    sin_a, cos_a = sin_cos(a)
+    return cos_c, sin_c, cos_ab, sin_ab, -2.0 * sin_a * sin_a, 2.0 * sin_a * cos_a
 
 
 @inline
@@ -76,25 +70,26 @@ def wave_products(
             _phasor_start(prm, t, x_lane[lane], direction)
         )
         state[6, lane] = 0.0
-    for j in range(weights.size):
-        w = weights[j]
-        for lane in range(LANES):
-            kr = k_re[j, lane]
-            ki = k_im[j, lane]
-            pr = state[0, lane]
-            pi = state[1, lane]
-            yi = kr * pi + ki * pr
-            y_re[j, lane] = kr * pr - ki * pi
-            y_im[j, lane] = yi
-            state[6, lane] += w * yi
-            rr = state[2, lane]
-            ri = state[3, lane]
-            state[0, lane] = pr * rr - pi * ri
-            state[1, lane] = pr * ri + pi * rr
-            gr = state[4, lane]
-            gi = state[5, lane]
-            state[2, lane] = rr + (rr * gr - ri * gi)
-            state[3, lane] = ri + (rr * gi + ri * gr)
+    for first in range(0, LANES, PRODUCT_BLOCK):
+        for j in range(weights.size):
+            w = weights[j]
+            for lane in range(first, first + PRODUCT_BLOCK):
+                kr = k_re[j, lane]
+                ki = k_im[j, lane]
+                pr = state[0, lane]
+                pi = state[1, lane]
+                yi = kr * pi + ki * pr
+                y_re[j, lane] = kr * pr - ki * pi
+                y_im[j, lane] = yi
+                state[6, lane] += w * yi
+                rr = state[2, lane]
+                ri = state[3, lane]
+                state[0, lane] = pr * rr - pi * ri
+                state[1, lane] = pr * ri + pi * rr
+                gr = state[4, lane]
+                gi = state[5, lane]
+                state[2, lane] = rr + (rr * gr - ri * gi)
+                state[3, lane] = ri + (rr * gi + ri * gr)
     for lane in range(LANES):
         elevation[lane] = state[6, lane]
 
@@ -142,27 +137,28 @@ def wave_kinematics(
             depth[0, lane], depth[1, lane], depth[2, lane] = _depth_start(prm, z0[lane])
         for q in range(8):
             acc[q, lane] = 0.0
-    for j in range(omegas.size):
-        om = omegas[j]
-        for lane in range(LANES):
-            yr = y_re[j, lane]
-            yi = y_im[j, lane]
-            e0 = depth[0, lane]
-            e1 = depth[3, lane]
-            acc[0, lane] += e0 * yi
-            acc[1, lane] += e0 * yr
-            acc[2, lane] += om * (e0 * yr)
-            acc[3, lane] -= om * (e0 * yi)
-            acc[4, lane] += e1 * yi
-            acc[5, lane] += e1 * yr
-            acc[6, lane] += om * (e1 * yr)
-            acc[7, lane] -= om * (e1 * yi)
-            s0 = depth[1, lane]
-            s1 = depth[4, lane]
-            depth[0, lane] = e0 * s0
-            depth[1, lane] = s0 + s0 * depth[2, lane]
-            depth[3, lane] = e1 * s1
-            depth[4, lane] = s1 + s1 * depth[5, lane]
+    for first in range(0, LANES, KINEMATICS_BLOCK):
+        for j in range(omegas.size):
+            om = omegas[j]
+            for lane in range(first, first + KINEMATICS_BLOCK):
+                yr = y_re[j, lane]
+                yi = y_im[j, lane]
+                e0 = depth[0, lane]
+                e1 = depth[3, lane]
+                acc[0, lane] += e0 * yi
+                acc[1, lane] += e0 * yr
+                acc[2, lane] += om * (e0 * yr)
+                acc[3, lane] -= om * (e0 * yi)
+                acc[4, lane] += e1 * yi
+                acc[5, lane] += e1 * yr
+                acc[6, lane] += om * (e1 * yr)
+                acc[7, lane] -= om * (e1 * yi)
+                s0 = depth[1, lane]
+                s1 = depth[4, lane]
+                depth[0, lane] = e0 * s0
+                depth[1, lane] = s0 + s0 * depth[2, lane]
+                depth[3, lane] = e1 * s1
+                depth[4, lane] = s1 + s1 * depth[5, lane]
     for q in range(8):
         for lane in range(LANES):
             kin[q, lane] = acc[q, lane]
