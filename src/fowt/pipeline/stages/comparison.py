@@ -181,7 +181,7 @@ def _value(number: float, signed: bool = False) -> str:
 def _cell(row: Any, baseline_value: bool) -> str:
     """A headline cell: the baseline's value, or the study's with its paired change and interval."""
     if baseline_value:
-        return f"{_value(row['baseline'])} {row['units']}".strip()
+        return f"{_value(row['baseline'])} {'' if row['units'] == '1' else row['units']}".strip()
     change = (f"{_value(row['difference'], True)} [{_value(row['difference_low'], True)}, "
               f"{_value(row['difference_high'], True)}]")
     return f"{_value(row['other'])} ({change}) {row['verdict']}"
