@@ -75,7 +75,7 @@ COMPARISON_INPUTS: dict[str, tuple[str, ...]] = {
     "heave_pitch": ("ensemble",),
     "events": ("events", "event_criteria"),
     "attribution": ("verdicts", "attribution"),
-    "loads": ("loads_table",),
+    "loads": ("loads",),
 }
 
 

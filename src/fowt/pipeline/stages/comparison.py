@@ -129,9 +129,13 @@ def common_trials(studies: Sequence[Any]) -> tuple[list[Any], dict[str, list[int
         return list(studies), diverged
     restricted = []
     for s in studies:
-        parts = {"ensemble": s.ensemble.sel(trial=kept)}
+        parts: dict[str, Any] = {"ensemble": s.ensemble.sel(trial=kept)}
         if s.extremes is not None and "trial" in s.extremes.dims:
             parts["extremes"] = s.extremes.sel(trial=kept)
+        for table in ("events", "verdicts"):  # the events of a trial another study lost go with it
+            rows = getattr(s, table)
+            if rows is not None and "trial" in rows:
+                parts[table] = rows[rows["trial"].isin(kept)].reset_index(drop=True)
         restricted.append(dataclasses.replace(s, **parts))
     log(f"comparison: on the {kept.size} trials every study kept; diverged: "
         + ", ".join(f"{name} {len(trials)}" for name, trials in diverged.items() if trials))
@@ -162,14 +166,22 @@ def headline_period(return_periods: Sequence[float], n_trials: int) -> float:
 
 
 def _load_row(folder: str) -> dict[str, Any] | None:
-    """The first load channel's DEL fit of a study (loads/gev.csv), if it was made."""
-    import pandas as pd
+    """The first load channel's per-trial DELs of a study (loads.zarr): their median and 99th
+    percentile across trials (robust where a GEV extrapolation of DELs is not), if made."""
+    import numpy as np
 
-    location = _present(folder, "loads_table")
+    from fowt import store
+
+    location = _present(folder, "loads")
     if location is None:
         return None
-    table = pd.read_csv(location)
-    return None if table.empty else table.iloc[0].to_dict()
+    loads = store.open_store(location)
+    names = [name for name in loads.data_vars if str(name).endswith("_del") and loads[name].dims == ("trial",)]
+    if not names:
+        return None
+    values = np.asarray(loads[names[0]].values, dtype=np.float64)
+    median, high = np.nanpercentile(values, [50, 99])
+    return {"variable": str(names[0]), "units": loads[names[0]].attrs.get("units", ""), "median": median, "p99": high}
 
 
 def _value(number: float, signed: bool = False) -> str:
@@ -190,14 +202,14 @@ def _cell(row: Any, baseline_value: bool) -> str:
 def headlines_markdown(result: Any, baseline: str, descriptions: dict[str, str], period: float,
                        loads: dict[str, dict[str, Any] | None]) -> str:
     """The headline numbers of every study in one Markdown table: the baseline's values, then each
-    study's values with the paired change from the baseline, its interval and verdict; the DEL's
-    return level of each study's first load channel when the loads were made."""
+    study's values with the paired change from the baseline, its interval and verdict; the median
+    and 99th percentile of each study's per-trial DELs of its first load channel when made."""
     heads = [(finding.format(period=f"{period:g}"), words.format(period=f"{period:g}")) for finding, words in HEADLINES]
     columns = ["study", "description", *[words for _, words in heads]]
     load_rows = {name: row for name, row in loads.items() if row}
     if load_rows:
-        channel = next(iter(load_rows.values()))["variable"]
-        columns.append(f"{channel} DEL, once in {period:g} trials")
+        channel = next(iter(load_rows.values()))["variable"].removesuffix("_del")
+        columns.append(f"{channel} DEL, median [99th percentile] over trials")
     lines = ["| " + " | ".join(columns) + " |", "|" + "---|" * len(columns)]
     studies = [baseline, *dict.fromkeys(result["study"])]
     for study in studies:
@@ -207,8 +219,7 @@ def headlines_markdown(result: Any, baseline: str, descriptions: dict[str, str],
             cells.append(_cell(rows.iloc[0], study == baseline) if len(rows) else "\u2013")
         if load_rows:
             row = load_rows.get(study)
-            level = row.get(f"rl_{period:g}") if row else None
-            cells.append(f"{_value(float(level))} {row.get('units', '')}".strip() if level is not None else "\u2013")
+            cells.append(f"{_value(row['median'])} [{_value(row['p99'])}] {row['units']}".strip() if row else "\u2013")
         lines.append("| " + " | ".join(cells) + " |")
     note = (f"Changes are the study minus {baseline} on the same trials, with {result.attrs.get('confidence', 0.95):.0%} "
             "paired bootstrap intervals; the verdict is docs/comparison.md's rule.")
