@@ -59,7 +59,8 @@ for study_name, study in STUDIES.items():
     module:
         name: study_module
         snakefile: "workflow/study.smk"
-        config: {"study": study, **layout.study_folders(study_name)}
+        # the plain config too: the report's captions read snakemake.config
+        config: {**config, "study": study, **layout.study_folders(study_name)}
     use rule * from study_module as study_rules*
 
 if CONFIG.declared_studies():

@@ -5,6 +5,8 @@
 
 from fowt.pipeline import layout as _layout
 
+# the rules' conda environment, as the studies' (common.smk; this file is outside their modules)
+ENV = "../../envs/fowt.yaml"
 BASELINE = _layout.baseline(STUDIES, CONFIG)
 DECLARED = CONFIG.declared_studies()
 
@@ -33,6 +35,8 @@ rule studies:
     benchmark:
         "logs/benchmarks/studies.tsv"
     localrule: True
+    conda:
+        ENV
     shell:
         "fowt write-json --json {params.manifest:q} --output {output} > {log} 2>&1"
 
@@ -60,6 +64,8 @@ rule comparison:
         "logs/benchmarks/comparison.tsv"
     resources:
         mem_mb=4000,
+    conda:
+        ENV
     shell:
         "fowt compare-studies --studies {params.studies} --baseline {BASELINE} --spec-json {params.spec:q}"
         " --table {output.table} --summary {output.summary} --headlines {output.headlines} --figure {output.figure} --bands-figure {output.bands}"
@@ -77,5 +83,7 @@ rule studies_catalog:
     benchmark:
         "logs/benchmarks/studies_catalog.tsv"
     localrule: True
+    conda:
+        ENV
     shell:
         "fowt studies-catalog --results results --manifest {input.manifest} --output {output}/catalog.json > {log} 2>&1"

@@ -43,6 +43,10 @@ run:
 
 # Numba threads per simulation job; `snakemake -cN` runs N / threads blocks at once.
 threads: 1
+# A trial whose trajectory leaves the model's envelope (e.g. a rotor driven backwards): stop the
+# job with an error naming it, or exclude it (values NaN, trial and reason recorded in the store,
+# left out of every statistic, the count in the logs). Not hashed (docs/pipeline.md).
+diverged_trials: stop
 
 # Analyses: changing these re-runs only the analysis that uses them, never a simulation.
 analysis:
@@ -121,13 +125,13 @@ analysis:
 
 # Several studies in one workflow (docs/studies.md): name -> what differs from the settings above
 # (preset, physics_overrides, environment, rotor_table; the trials, seeds, time grid and analyses
-# are shared, so trial i of every study draws the same wind and waves). Each study gets
+# are shared, so trial i of every study draws the same wind and wave streams). Each study gets
 # results/<name>/; the comparison goes to results/comparison/. Empty: the one study of this file,
 # in results/. config/compare.yaml runs the paper and corrected presets side by side.
 studies: {}
 comparison:                   # each study against the baseline (docs/comparison.md)
   baseline: null              # default: the first study
-  findings: [bands, extremes, heave_pitch, events, attribution]
+  findings: [bands, extremes, heave_pitch, events, attribution, loads]
   study_products: true        # every study's full set of products, or (false) only what the comparison reads
   n_boot: 200                 # paired bootstrap resamples of the trials
   confidence: 0.95

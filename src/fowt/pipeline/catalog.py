@@ -37,13 +37,13 @@ from __future__ import annotations
 import datetime as dt
 import json
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
 
 from fowt.errors import FowtInputError
 from fowt.pipeline import products
-from fowt.store import atomic_path
+from fowt.store import atomic_path, write_text_atomic
 
 PROCESSING_EXTENSION = "https://stac-extensions.github.io/processing/v1.2.0/schema.json"
 XARRAY_ASSETS_EXTENSION = "https://stac-extensions.github.io/xarray-assets/v1.0.0/schema.json"
@@ -366,11 +366,6 @@ def build_studies_catalog(results: str | os.PathLike, output: str | os.PathLike,
         description=f"Studies {', '.join(names)} against the baseline {manifest['baseline']}",
         extra_fields={"fowt:studies": dict(manifest), "fowt:version": _fowt_version()},
     )
-    for name in names:
-        child = results / name / "catalog" / "catalog.json"
-        if child.is_file():
-            catalog.add_link(pystac.Link(rel="child", target=str(child.resolve()), media_type=pystac.MediaType.JSON,
-                                         title=f"study {name}"))
     compared = [p for p in products.of_scope(products.COMPARISON) if (results / p.path).exists()]
     items: dict[str, Any] = {}
     assets_for: dict[str, list[Asset]] = {}
@@ -386,4 +381,17 @@ def build_studies_catalog(results: str | os.PathLike, output: str | os.PathLike,
         ]
         catalog.add_item(items["comparison"])
     _save(catalog, items, assets_for, output)
+    _link_children(output, results, names)
     return output
+
+
+def _link_children(output: Path, results: Path, names: Sequence[str]) -> None:
+    """Each study's own catalog as a ``child`` link of the saved root, relative to it. Written into
+    the JSON rather than through pystac, which would save a copy of each child beside the root."""
+    root = json.loads(output.read_text(encoding="utf-8"))
+    for name in names:
+        child = results / name / "catalog" / "catalog.json"
+        if child.is_file():
+            root["links"].append({"rel": "child", "href": os.path.relpath(child.resolve(), output.parent.resolve()),
+                                  "type": "application/json", "title": f"study {name}"})
+    write_text_atomic(output, json.dumps(root, indent=2) + "\n")
