@@ -11,10 +11,9 @@ from typing import Any
 from fowt.errors import FowtInputError
 from fowt.pipeline.stages.common import json_arg, log, setting
 
-#: The parts of :class:`fowt.analysis.compare.StudyProducts` each group of findings reads, and the
-#: product each part comes from (the ensemble is always read).
-_PARTS = {"extremes": {"extremes": "extremes"}, "events": {"events": "events"},
-          "attribution": {"verdicts": "verdicts", "attribution": "attribution"}}
+#: The products that fill a part of :class:`fowt.analysis.compare.StudyProducts` (each is named
+#: after its product); which ones a group of findings reads is fowt.pipeline.layout.COMPARISON_INPUTS.
+_PARTS: tuple[str, ...] = ("extremes", "events", "verdicts", "attribution")
 #: The headline findings (docs/physics.md's switch table), ``{period}`` the return period used.
 HEADLINES: tuple[tuple[str, str], ...] = (
     ("surge.median", "median surge"),
@@ -50,14 +49,15 @@ def study_products(name: str, folder: str, groups: Sequence[str]) -> Any:
 
     from fowt import store
     from fowt.analysis.compare import StudyProducts
+    from fowt.pipeline.layout import COMPARISON_INPUTS
 
     parts: dict[str, Any] = {}
     for group in groups:
-        for part, product in _PARTS.get(group, {}).items():
+        for product in (p for p in COMPARISON_INPUTS[group] if p in _PARTS):
             location = _present(folder, product)
             if location is None:
                 continue
-            parts[part] = store.open_store(location) if location.endswith(".zarr") else pd.read_csv(location)
+            parts[product] = store.open_store(location) if location.endswith(".zarr") else pd.read_csv(location)
     criteria = _present(folder, "event_criteria")
     if "events" in parts and criteria:
         with open(criteria, encoding="utf-8") as handle:
