@@ -251,7 +251,7 @@ def test_the_weighted_gev_fit_is_the_maximum_likelihood_fit_of_each_resample():
     counts = np.stack([np.bincount(d, minlength=800) for d in draws])
     fitted = fit_gev_weighted(sample, counts, start)
     for d, row in zip(draws, fitted):
-        reference = _mle(sample[d], start)
+        reference = stats.genextreme.fit(sample[d], start[0], loc=start[1], scale=start[2])
         loglik = [np.sum(stats.genextreme.logpdf(sample[d], p[0], loc=p[1], scale=p[2])) for p in (row, reference)]
         assert loglik[0] >= loglik[1] - 1e-6  # at least as good as SciPy's simplex
         np.testing.assert_allclose(row, reference, atol=2e-3)

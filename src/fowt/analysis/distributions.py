@@ -58,6 +58,7 @@ from fowt.analysis.blocks import (
     iter_blocks,
     read_block,
 )
+from fowt.analysis.kde import gaussian_kde_on_grid
 from fowt.errors import FowtInputError
 from fowt.variables import inverse_units, ordered_variables
 
@@ -85,6 +86,9 @@ def histogram_density(samples: np.ndarray, bins: int) -> tuple[np.ndarray, np.nd
 def kde_on_grid(samples: np.ndarray, n_points: int) -> tuple[np.ndarray, np.ndarray]:
     """``gaussian_kde(samples)`` (Scott) on ``n_points`` spanning the range ± 3 bandwidths.
 
+    SciPy gives the bandwidth; the sum is :func:`fowt.analysis.kde.gaussian_kde_on_grid` (the same
+    density to rounding, without the kernels that round to nothing).
+
     Returns (x, density); the density is NaN when the KDE is undefined (fewer than two distinct
     values), with x spanning the range ± 0.5.
     """
@@ -99,7 +103,7 @@ def kde_on_grid(samples: np.ndarray, n_points: int) -> tuple[np.ndarray, np.ndar
         return np.linspace(lo - 0.5, hi + 0.5, n_points), np.full(n_points, np.nan)
     bandwidth = float(np.sqrt(kde.covariance[0, 0]))
     x = np.linspace(lo - 3.0 * bandwidth, hi + 3.0 * bandwidth, n_points)
-    return x, kde(x)
+    return x, gaussian_kde_on_grid(samples, x, bandwidth)
 
 
 def _sample_spacing_s(ensemble: xr.Dataset, stride: int) -> float | None:

@@ -72,6 +72,7 @@ from fowt.analysis.blocks import (
     iter_blocks,
     read_block,
 )
+from fowt.analysis.resampling import fit_gev_weighted
 from fowt.errors import FowtInputError
 
 DEFAULT_RETURN_PERIODS = defaults.RETURN_PERIODS
@@ -241,13 +242,10 @@ def _check_periods(return_periods: Sequence[float]) -> np.ndarray:
     return periods
 
 
-def _mle(x: np.ndarray, guess: tuple[float, float, float] | None = None) -> tuple[float, float, float]:
+def _mle(x: np.ndarray) -> tuple[float, float, float]:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        if guess is None:
-            c, loc, scale = stats.genextreme.fit(x)
-        else:
-            c, loc, scale = stats.genextreme.fit(x, guess[0], loc=guess[1], scale=guess[2])
+        c, loc, scale = stats.genextreme.fit(x)
     return float(c), float(loc), float(scale)
 
 
@@ -272,9 +270,10 @@ def fit_gev(
     once in N trials), ``shape_*`` and ``scale`` are those of ``-x``.
 
     The bootstrap resamples the sample with replacement ``n_boot`` times (``numpy`` generator
-    seeded with ``seed``), refits starting from the full-sample estimate and takes the
-    ``(1 ± confidence)/2`` percentiles. Refits that fail are dropped (``n_boot_ok`` counts the
-    good ones). ``n_boot=0`` skips the bootstrap (CIs are NaN).
+    seeded with ``seed``), refits every resample at once to its likelihood's maximum
+    (:func:`fowt.analysis.resampling.fit_gev_weighted`, from the full-sample estimate) and takes
+    the ``(1 ± confidence)/2`` percentiles. Refits that do not converge are dropped
+    (``n_boot_ok`` counts the good ones). ``n_boot=0`` skips the bootstrap (CIs are NaN).
 
     Returns a dict with ``kind``, ``n``, ``shape_c``, ``shape_xi``, ``loc``, ``scale``,
     ``loglik``, ``ci`` (``{parameter: (low, high)}``), ``return_periods`` (list),
@@ -295,14 +294,11 @@ def fit_gev(
     loglik = float(np.sum(stats.genextreme.logpdf(x, c, loc=loc, scale=scale)))
     levels = return_level(c, loc, scale, periods)
 
-    boot = np.full((int(n_boot), 3), np.nan)
     rng = np.random.default_rng(seed)
+    counts = np.zeros((int(n_boot), x.size))
     for b in range(int(n_boot)):
-        resample = x[rng.integers(0, x.size, x.size)]
-        try:
-            boot[b] = _mle(resample, (c, loc, scale))
-        except (ValueError, RuntimeError, FloatingPointError):  # pragma: no cover - rare optimizer failure
-            continue
+        counts[b] = np.bincount(rng.integers(0, x.size, x.size), minlength=x.size)
+    boot = fit_gev_weighted(x, counts, (c, loc, scale))
     ok = np.all(np.isfinite(boot), axis=1) & (boot[:, 2] > 0) if n_boot else np.zeros(0, dtype=bool)
     boot = boot[ok]
     lo_q, hi_q = 50.0 * (1.0 - confidence), 50.0 * (1.0 + confidence)
