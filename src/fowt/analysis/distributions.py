@@ -11,8 +11,9 @@ indexed by the coordinate ``kind``:
 
 Each is summarised by a histogram with ``bins`` equal bins over its own range, normalised as a
 density (``Σ density·width = 1``), and by a Gaussian KDE (``scipy.stats.gaussian_kde``, Scott's
-bandwidth, as the authors) evaluated on ``kde_points`` points spanning the sample range widened
-by three bandwidths on each side. Layout of the result:
+bandwidth, as the authors; summed by :func:`fowt.analysis.kde.gaussian_kde_on_grid`, the same
+density to rounding) evaluated on ``kde_points`` points spanning the sample range widened by three
+bandwidths on each side. Layout of the result:
 
 =======================  =====================  ==============================================
 variable                 dims                   meaning
