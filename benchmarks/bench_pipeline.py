@@ -282,7 +282,9 @@ def kernel_figures() -> dict[str, float] | None:
 
 def report_kernel(figures: dict[str, float], records: list[dict]) -> None:
     """The yardstick beside the runs: its 10,000-trial simulation time on the cores, and each run's
-    per-block overhead (block CPU time beyond fowt's kernel time, relative to that kernel time)."""
+    per-block overhead: the block jobs' wall time beyond fowt's kernel time for their trials,
+    relative to that kernel time. (Wall, not the benchmark files' CPU time: Snakemake samples that
+    and misses most of a job's; each job has a core of its own.)"""
     cores = records[0]["cores"]
     print(f"\nyardstick (../shared/perf/limit_bench.py): {figures['yardstick_one_core_s']:.4f} s per trajectory on 1 core, "
           f"{figures['yardstick_two_threads_s']:.4f} s on 2 threads; fowt paper kernel {figures['fowt_paper_one_core_s']:.4f} s "
@@ -291,12 +293,12 @@ def report_kernel(figures: dict[str, float], records: list[dict]) -> None:
           f"{FULL_TRIALS * figures['yardstick_one_core_s'] / cores / 60:.1f} min")
     for record in records:
         blocks = next((v for k, v in record["rules"].items() if k.endswith("simulate_block")), None)
-        if not blocks or not record.get("block_size") or not blocks["cpu_s"]:
+        if not blocks or not record.get("block_size"):
             continue
         trials = record["n_trials"]
         kernel = trials * figures["fowt_paper_one_core_s"]
-        overhead = blocks["cpu_s"] - kernel
-        print(f"  {record['label']}: {int(blocks['jobs'])} blocks of {record['block_size']} trials, {blocks['cpu_s']:.0f} CPU-s; "
+        overhead = blocks["total_s"] - kernel
+        print(f"  {record['label']}: {int(blocks['jobs'])} blocks of {record['block_size']} trials, {blocks['total_s']:.0f} s; "
               f"kernel {kernel:.0f} s; beyond it {overhead / blocks['jobs']:.1f} s per block = "
               f"{100 * overhead / kernel:.1f} % of the kernel time (target <= 10 %)")
 

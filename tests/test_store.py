@@ -42,11 +42,12 @@ def fake_block(start: int, stop: int, root: int = 3, n_time: int = N_TIME) -> xr
     return ds
 
 
-def write_blocks(results, ranges, simhash="h" * 16, **kwargs):
+def write_blocks(results, ranges, simhash="h" * 16, chunk_trials=None, **kwargs):
     paths = []
     for start, stop in ranges:
         path = store.block_path(results, simhash, start, stop)
-        store.write_block(fake_block(start, stop, **kwargs), path, attrs={"config_hash": simhash})
+        store.write_block(fake_block(start, stop, **kwargs), path, attrs={"config_hash": simhash},
+                          chunk_trials=chunk_trials)
         paths.append(path)
     return paths
 
@@ -153,6 +154,45 @@ def test_ensemble_links_full_blocks_and_reencodes_the_short_last_one(tmp_path):
     plain = xr.open_zarr(out)
     np.testing.assert_array_equal(plain.pitch.values, ens.pitch.values)
     assert zarr.open_group(out, mode="r")["surge"].shape == (5, N_TIME)
+
+
+def test_blocks_of_several_chunks_are_linked_chunk_by_chunk(tmp_path):
+    # blocks of 6 trials in chunks of 2; the short last block ends in a short chunk
+    paths = write_blocks(tmp_path, [(0, 6), (6, 12), (12, 15)], chunk_trials=2)
+    assert xr.open_zarr(paths[0])["surge"].encoding["chunks"] == (2, N_TIME)
+    out = store.build_ensemble(paths, tmp_path / "ensemble.zarr", seeds=seed_table(3, range(15)))
+    ens = store.open_ensemble(tmp_path)
+    expected = xr.concat([fake_block(0, 6), fake_block(6, 12), fake_block(12, 15)], dim="trial")
+    for name in VARIABLES:
+        np.testing.assert_array_equal(ens[name].values, expected[name].values.astype(np.float32))
+        assert ens[name].encoding["chunks"] == (2, N_TIME)
+    # block 1's chunk 2 (trials 10, 11) is the ensemble's chunk 5; block 2's chunk 0 its chunk 6
+    assert os.path.samefile(paths[1] / "surge" / "c" / "2" / "0", out / "surge" / "c" / "5" / "0")
+    assert os.path.samefile(paths[2] / "surge" / "c" / "0" / "0", out / "surge" / "c" / "6" / "0")
+    assert not os.path.samefile(paths[2] / "surge" / "c" / "1" / "0", out / "surge" / "c" / "7" / "0")
+    assert ens.attrs["block_size"] == 6 and ens.attrs["chunk_size"] == 2
+    assert store.verify_store(out) == []
+
+
+def test_a_block_with_other_chunks_is_re_encoded(tmp_path):
+    first = write_blocks(tmp_path, [(0, 4)], chunk_trials=2)
+    second = write_blocks(tmp_path, [(4, 8)])  # one chunk of 4
+    out = store.build_ensemble(first + second, tmp_path / "ensemble.zarr")
+    ens = store.open_ensemble(tmp_path)
+    expected = xr.concat([fake_block(0, 4), fake_block(4, 8)], dim="trial")
+    np.testing.assert_array_equal(ens["pitch"].values, expected["pitch"].values.astype(np.float32))
+    assert not os.path.samefile(second[0] / "pitch" / "c" / "0" / "0", out / "pitch" / "c" / "2" / "0")
+
+
+def test_batches_of_a_block_are_one_block_with_their_diverged_trials():
+    parts = [store.as_stored(fake_block(0, 2)), store.as_stored(fake_block(2, 5))]
+    parts[1].attrs["diverged_trials"] = [{"trial": 3, "reason": "r"}]
+    whole = store.concat_trials(parts)
+    assert whole["surge"].dtype == np.float32 and whole["wind_seed"].dtype == np.uint64
+    np.testing.assert_array_equal(whole["surge"].values, fake_block(0, 5)["surge"].values.astype(np.float32))
+    assert whole.attrs["diverged_trials"] == [{"trial": 3, "reason": "r"}]
+    clean = [store.as_stored(fake_block(0, 2)), store.as_stored(fake_block(2, 5))]
+    assert "diverged_trials" not in store.concat_trials(clean).attrs
 
 
 def test_ensemble_removes_leftovers_of_killed_block_writers(tmp_path):

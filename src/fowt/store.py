@@ -20,10 +20,11 @@ writer of the same path. :func:`write_atomically` is the one writer of an xarray
 xarray loads on first use (it is slow to import), so the layout constants here stay cheap to
 import for the Snakefile.
 
-The ensemble store reuses the blocks' encoded chunks: a full block's single chunk file *is*
-chunk k of the ensemble array (same chunk shape, same codecs), so it is hard-linked (copied when
-links are impossible) rather than decoded and re-encoded. A short last block (fewer than
-``block_size`` trials) is re-encoded into the ensemble's edge chunk.
+The ensemble store reuses the blocks' encoded chunks: a block of ``block_size`` trials is stored
+in chunks of ``chunk_size`` trials, and each full chunk file *is* a chunk of the ensemble array
+(same chunk shape, same codecs), so it is hard-linked (copied when links are impossible) rather
+than decoded and re-encoded. A short last chunk is re-encoded into the ensemble's edge chunk, and
+so is a block written with other chunks.
 """
 
 from __future__ import annotations
@@ -303,8 +304,32 @@ def _json_attrs(attrs: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def prepare_block(ds: xr.Dataset, attrs: Mapping[str, Any] | None = None) -> tuple[xr.Dataset, dict[str, Any]]:
-    """The dataset to store for a block (seeds as coordinates, CF checked) and its Zarr encoding."""
+def as_stored(ds: xr.Dataset) -> xr.Dataset:
+    """``ds`` with its (trial, time) variables in the on-disk dtype (float32), as a block stores them:
+    a block job keeps its simulated chunks in it until it writes them."""
+    return ds.assign({name: var.astype(ON_DISK_DTYPE) for name, var in ds.data_vars.items()
+                      if var.dims == (TRIAL_DIM, TIME_DIM) and np.issubdtype(var.dtype, np.floating)})
+
+
+def concat_trials(parts: Sequence[xr.Dataset]) -> xr.Dataset:
+    """Consecutive batches of trials of one simulation as one dataset; their diverged trials together."""
+    import xarray as xr
+
+    if len(parts) == 1:
+        return parts[0]
+    ds = xr.concat(parts, dim=TRIAL_DIM, data_vars="minimal", coords="minimal", compat="equals",
+                   combine_attrs="override")
+    ds.attrs.pop(DIVERGED_ATTR, None)
+    diverged = [entry for part in parts for entry in diverged_trials(part.attrs)]
+    if diverged:
+        ds.attrs[DIVERGED_ATTR] = diverged
+    return ds
+
+
+def prepare_block(ds: xr.Dataset, attrs: Mapping[str, Any] | None = None, chunk_trials: int | None = None,
+                  ) -> tuple[xr.Dataset, dict[str, Any]]:
+    """The dataset to store for a block (seeds as coordinates, CF checked) and its Zarr encoding:
+    chunks of ``chunk_trials`` trials (default: the whole block) × all times."""
     ds = ds.copy()
     seeds = [name for name in SEED_COORDS if name in ds.data_vars]
     if seeds:
@@ -321,17 +346,19 @@ def prepare_block(ds: xr.Dataset, attrs: Mapping[str, Any] | None = None) -> tup
         if var.dims == (TRIAL_DIM, TIME_DIM):
             encoding[name] = {
                 "dtype": ON_DISK_DTYPE,
-                "chunks": (max(1, n_trials), max(1, n_time)),
+                "chunks": (max(1, min(n_trials, chunk_trials or n_trials)), max(1, n_time)),
                 "compressors": _compressors(),
             }
     return ds, encoding
 
 
-def write_block(ds: xr.Dataset, path: str | os.PathLike, attrs: Mapping[str, Any] | None = None) -> Path:
-    """Write one simulation block atomically: float32 trajectories, one chunk, consolidated."""
+def write_block(ds: xr.Dataset, path: str | os.PathLike, attrs: Mapping[str, Any] | None = None,
+                chunk_trials: int | None = None) -> Path:
+    """Write one simulation block atomically: float32 trajectories in chunks of ``chunk_trials``
+    trials (default: one chunk), consolidated."""
     if TRIAL_DIM not in ds.dims or TIME_DIM not in ds.dims:
         raise FowtInputError(f"block: dataset needs dims ({TRIAL_DIM}, {TIME_DIM}); it has {tuple(ds.dims)}")
-    prepared, encoding = prepare_block(ds, attrs)
+    prepared, encoding = prepare_block(ds, attrs, chunk_trials)
     return write_atomically(prepared, path, encoding=encoding)
 
 
@@ -409,7 +436,7 @@ def build_ensemble(
     seeds: Mapping[str, np.ndarray] | None = None,
     attrs: Mapping[str, Any] | None = None,
 ) -> Path:
-    """One store over all ``blocks`` (in trial order), chunked one block per chunk, written atomically.
+    """One store over all ``blocks`` (in trial order), chunked as the first block is, written atomically.
 
     ``seeds`` (columns ``trial``, ``wind_seed``, ``wave_seed``, e.g. the seeds stage's table) are
     checked against the seeds each block recorded. Returns the output path.
@@ -432,6 +459,7 @@ def build_ensemble(
     names = [str(n) for n, v in first.data_vars.items() if v.dims == (TRIAL_DIM, TIME_DIM)]
     time = first[TIME_DIM]
     block_size = int(first.sizes[TRIAL_DIM])
+    chunk = int(zarr.open_array(first_path / names[0], mode="r", zarr_format=3).chunks[0])
     trials_parts = []
     for index, (path, ds) in enumerate(opened):
         if [str(n) for n, v in ds.data_vars.items() if v.dims == (TRIAL_DIM, TIME_DIM)] != names:
@@ -483,6 +511,7 @@ def build_ensemble(
                 **({DIVERGED_ATTR: diverged} if (diverged := [e for _, ds in opened for e in diverged_trials(ds.attrs)]) else {}),
                 "n_trials": int(trials.size),
                 "block_size": block_size,
+                "chunk_size": chunk,
                 "n_blocks": len(opened),
                 "blocks": [path.name for path, _ in opened],
                 **(attrs or {}),
@@ -505,7 +534,7 @@ def build_ensemble(
             target = root.create_array(
                 name,
                 shape=(int(trials.size), n_time),
-                chunks=(block_size, n_time),
+                chunks=(chunk, n_time),
                 dtype=template.dtype,
                 compressors=template.compressors,
                 filters=template.filters,
@@ -515,27 +544,32 @@ def build_ensemble(
                 dimension_names=(TRIAL_DIM, TIME_DIM),
             )
             start = 0
-            for k, (path, ds) in enumerate(opened):
+            for path, ds in opened:
                 n = int(ds.sizes[TRIAL_DIM])
                 source = zarr.open_array(path / name, mode="r", zarr_format=3)
                 same_encoding = (
-                    n == block_size
+                    start % chunk == 0
                     and source.metadata.chunk_grid == target.metadata.chunk_grid
                     and source.metadata.codecs == target.metadata.codecs
                     and source.metadata.data_type == target.metadata.data_type
                     and _same_fill(source.metadata.fill_value, target.metadata.fill_value)
                     and source.metadata.chunk_key_encoding == target.metadata.chunk_key_encoding
                 )
-                if same_encoding:
-                    chunk = path / name / source.metadata.encode_chunk_key((0, 0))
-                    if chunk.is_file():
-                        dest = tmp / name / target.metadata.encode_chunk_key((k, 0))
-                        if _link_or_copy(chunk, dest):
+                for low in range(0, n, chunk) if same_encoding else ():
+                    high = min(n, low + chunk)
+                    if high - low < chunk:  # a short last chunk: the ensemble's edge chunk is re-encoded
+                        target[start + low : start + high, :] = source[low:high, :]
+                        reencoded += 1
+                        continue
+                    chunk_file = path / name / source.metadata.encode_chunk_key((low // chunk, 0))
+                    if chunk_file.is_file():
+                        dest = tmp / name / target.metadata.encode_chunk_key(((start + low) // chunk, 0))
+                        if _link_or_copy(chunk_file, dest):
                             linked += 1
                         else:
                             copied += 1
                     # a missing chunk file is an all-fill chunk: nothing to store
-                else:
+                if not same_encoding:
                     target[start : start + n, :] = source[...]
                     reencoded += 1
                 start += n
@@ -745,6 +779,23 @@ def open_ensemble(results: str | os.PathLike, *, include_diverged: bool = False,
         ds = ds.drop_sel({TRIAL_DIM: excluded})
         ds.attrs["excluded_trials"] = len(excluded)
     return ds
+
+
+#: The ensemble attributes its manifest repeats: what its analyses' results depend on.
+MANIFEST_ATTRS = ("config_hash", "n_trials", "block_size", "blocks", DIVERGED_ATTR)
+
+
+def ensemble_manifest(store: str | os.PathLike) -> dict[str, Any]:
+    """What the ensemble store at ``store`` holds: its simulation hash, trials, blocks and diverged
+    trials (the attributes :data:`MANIFEST_ATTRS`), and the store's name.
+
+    The pipeline's analyses take the manifest as their input instead of the store: rebuilding an
+    ensemble of the same blocks rewrites the manifest's file but not what it says, so it triggers
+    nothing downstream (docs/pipeline.md, "What re-runs").
+    """
+    with open(Path(store) / "zarr.json", encoding="utf-8") as handle:
+        attrs = json.load(handle).get("attributes", {})
+    return {"store": Path(store).name, **{key: attrs[key] for key in MANIFEST_ATTRS if key in attrs}}
 
 
 def open_product(results: str | os.PathLike, name: str, **kwargs: Any) -> xr.Dataset:

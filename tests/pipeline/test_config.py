@@ -55,6 +55,14 @@ def test_default_config_is_the_full_study():
     assert study.physics.name == "paper" and study.physics == Physics()
     assert study.rotor.path is None and len(study.rotor.sha256) == 64
     assert study.n_trials % study.block_size == 0
+    # jobs of 1,000 trials (their start-up spread thin), stored and simulated 250 at a time
+    assert (study.block_size, study.trials_per_chunk) == (1000, 250)
+
+
+@pytest.mark.parametrize("block_size, chunk_size, per_chunk", [(4, None, 4), (4, 2, 2), (4, 4, 4), (2, 250, 2)])
+def test_a_chunk_is_at_most_a_block(block_size, chunk_size, per_chunk):
+    study = cfg.validate_config(with_(variant("ci.yaml"), block_size=block_size, chunk_size=chunk_size), base_dir=REPO)
+    assert study.trials_per_chunk == per_chunk
 
 
 @pytest.mark.parametrize("name", ["quick.yaml", "ci.yaml"])
@@ -254,6 +262,8 @@ BAD = [
     ({"n_trials": 0}, "n_trials: 0"),
     ({"n_trials": "many"}, "n_trials: 'many'"),
     ({"n_trials": True}, "n_trials: true"),
+    ({"chunk_size": 3, "block_size": 4}, "chunk_size: 3 is not allowed; use a divisor of block_size (4), or null"),
+    ({"chunk_size": 0}, "chunk_size: 0 is not allowed"),
     ({"block_size": 2.5}, "block_size: 2.5"),
     ({"seed_root": -1}, "seed_root: -1"),
     ({"preset": "betti"}, "preset: 'betti'"),

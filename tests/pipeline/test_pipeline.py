@@ -394,6 +394,19 @@ def test_more_trials_simulate_only_the_new_blocks(work):
     assert planned_jobs(work, "--config", "n_trials=8") == Counter()
 
 
+def test_a_block_of_several_chunks_holds_the_same_trials(work):
+    before = ensemble_arrays(work)
+    run(work, "--config", "block_size=4", "chunk_size=2")
+    (block,) = [p for p in blocks(work) if p.name == "trials-0000000-0000004.zarr"]
+    assert xr.open_zarr(block)["surge"].encoding["chunks"][0] == 2
+    after = ensemble_arrays(work)
+    for name in before:
+        assert after[name].tobytes() == before[name].tobytes(), name
+    ensemble = work / "results" / "ensemble.zarr"
+    assert os.path.samefile(block / "pitch" / "c" / "1" / "0", ensemble / "pitch" / "c" / "1" / "0")
+    assert "chunk 2 of 2 done" in next((work / "logs" / "simulate_block").rglob("trials-0000000-0000004.log")).read_text()
+
+
 def test_short_last_block_is_replaced_by_a_full_one(work):
     run(work, "--config", "n_trials=5")
     short = work / "results" / "blocks"

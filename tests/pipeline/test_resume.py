@@ -7,6 +7,8 @@ import base64
 import subprocess
 import sys
 
+from collections import Counter
+
 import pytest
 from test_pipeline import base_run, blocks, ensemble_arrays, planned_jobs, run, tree_digest
 
@@ -58,9 +60,25 @@ def test_a_corrupted_block_is_simulated_again_and_verify_agrees(work, base):
     chunk.write_bytes(bytes(data))
     check = subprocess.run([sys.executable, "-m", "fowt.cli", "verify", str(work / "results")], capture_output=True, text=True)
     assert check.returncode == 1 and "pitch/c/0/0 is corrupted" in check.stdout
-    jobs = planned_jobs(work)
-    assert jobs["simulate_block"] == 1 and jobs["ensemble"] == 1
+    # the block comes back as it was, so nothing that reads the ensemble re-runs
+    assert planned_jobs(work) == Counter(simulate_block=1, ensemble=1, catalog=1, all=1)
     run(work)
     assert subprocess.run([sys.executable, "-m", "fowt.cli", "verify", str(work / "results")]).returncode == 0
     for name, values in ensemble_arrays(base).items():
         assert ensemble_arrays(work)[name].tobytes() == values.tobytes(), name
+
+
+def test_a_deleted_ensemble_is_rebuilt_and_nothing_downstream_re_runs(work, base):
+    import shutil
+
+    results = work / "results"
+    manifest = (results / "ensemble.json").read_text()
+    products = {name: tree_digest(results / name) for name in ("bands.zarr", "extremes.zarr", "events.csv")}
+    shutil.rmtree(results / "ensemble.zarr")
+    assert planned_jobs(work) == Counter(ensemble=1, catalog=1, all=1)
+    run(work)
+    assert (results / "ensemble.json").read_text() == manifest
+    assert {name: tree_digest(results / name) for name in products} == products
+    for name, values in ensemble_arrays(base).items():
+        assert ensemble_arrays(work)[name].tobytes() == values.tobytes(), name
+    assert planned_jobs(work) == Counter()

@@ -7,13 +7,15 @@
 
 rule attribution:
     input:
-        ensemble=ENSEMBLE,
+        ensemble=ENSEMBLE_INPUT,
         rotor=ancient(ROTOR_COPY),
     output:
         store=directory(result("attribution")),
         table=report(result("attribution_table"), caption=f"{REPORT}/attribution.rst", category="Re-runs"),
         figure=report(result("attribution_figure"), caption=f"{REPORT}/attribution.rst", category="Re-runs"),
     params:
+        ensemble=ENSEMBLE,
+        ensemble_content=ENSEMBLE_CONTENT,
         spec=json_param(STUDY.population_spec()),
     log:
         f"{LOGS}/attribution.log",
@@ -23,5 +25,5 @@ rule attribution:
     conda:
         ENV
     shell:
-        "fowt attribution --ensemble {input.ensemble} --rotor-table {input.rotor} --spec-json {params.spec:q}"
+        "fowt attribution --ensemble {params.ensemble} --rotor-table {input.rotor} --spec-json {params.spec:q}"
         " --threads {threads} --output {output.store} --table {output.table} --figure {output.figure} > {log} 2>&1"

@@ -4,11 +4,13 @@
 
 rule bands:
     input:
-        ensemble=ENSEMBLE,
+        ensemble=ENSEMBLE_INPUT,
     output:
         store=directory(result("bands")),
         figure=report(result("bands_figure"), caption=f"{REPORT}/bands.rst", category="Ensemble"),
     params:
+        ensemble=ENSEMBLE,
+        ensemble_content=ENSEMBLE_CONTENT,
         percentiles=" ".join(f"{p:g}" for p in STUDY.bands.percentiles),
     log:
         f"{LOGS}/bands.log",
@@ -19,5 +21,5 @@ rule bands:
     conda:
         ENV
     shell:
-        "fowt bands --ensemble {input.ensemble} --percentiles {params.percentiles:q}"
+        "fowt bands --ensemble {params.ensemble} --percentiles {params.percentiles:q}"
         " --output {output.store} --figure {output.figure} > {log} 2>&1"

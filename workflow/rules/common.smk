@@ -42,6 +42,7 @@ SIM_SPEC = result("simulation_spec")
 ROTOR_COPY = result("rotor_table", sha256=STUDY.rotor.sha256, suffix=STUDY.rotor.suffix)
 SEEDS = result("seeds")
 ENSEMBLE = result("ensemble")
+ENSEMBLE_MANIFEST = result("ensemble_manifest")
 BLOCKS = [result("block", start=start, stop=stop) for start, stop in STUDY.blocks()]
 CATALOG = result("catalog")
 #: Every study-wide product (rule all), and those the catalog lists (all of them but itself).
@@ -52,6 +53,21 @@ CATALOGUED = [path for path in STUDY_PRODUCTS if path != CATALOG]
 def json_param(value):
     """A stage's settings as one canonical JSON string (a Snakemake param: its change re-runs the rule)."""
     return fowt.pipeline.config.canonical_json(value)
+
+
+# The ensemble's consumers take its manifest as an `ancient` input and what decides the ensemble's
+# content as a param, with the store's path as another: an ensemble rebuilt from the same blocks
+# (deleted, corrupted, a block re-simulated) re-runs nothing downstream, while other trials or
+# another simulation re-run them through the param (docs/pipeline.md, "What re-runs").
+ENSEMBLE_INPUT = ancient(ENSEMBLE_MANIFEST)
+ENSEMBLE_CONTENT = json_param(
+    {
+        "simulation_hash": SIM_HASH,
+        "n_trials": STUDY.n_trials,
+        "block_size": STUDY.block_size,
+        "diverged_trials": STUDY.diverged_trials,
+    }
+)
 
 
 # -- the flagged events (a checkpoint, events.smk): input functions reading its table ----------

@@ -4,11 +4,13 @@
 
 rule distributions:
     input:
-        ensemble=ENSEMBLE,
+        ensemble=ENSEMBLE_INPUT,
     output:
         store=directory(result("distributions")),
         figure=report(result("distributions_figure"), caption=f"{REPORT}/distributions.rst", category="Ensemble"),
     params:
+        ensemble=ENSEMBLE,
+        ensemble_content=ENSEMBLE_CONTENT,
         bins=STUDY.distributions.bins,
         stride=STUDY.distributions.stride,
     log:
@@ -20,5 +22,5 @@ rule distributions:
     conda:
         ENV
     shell:
-        "fowt distributions --ensemble {input.ensemble} --bins {params.bins} --stride {params.stride}"
+        "fowt distributions --ensemble {params.ensemble} --bins {params.bins} --stride {params.stride}"
         " --output {output.store} --figure {output.figure} > {log} 2>&1"

@@ -1,6 +1,7 @@
 # ensemble: one store over all blocks (results/ensemble.zarr), one chunk per block. Full blocks'
 # chunk files are hard-linked into it (no re-encoding, no extra disk); a short last block is
-# re-encoded. Open it with fowt.open_ensemble("results") or xarray.open_zarr.
+# re-encoded. Open it with fowt.open_ensemble("results") or xarray.open_zarr. Its manifest
+# (results/ensemble.json) is what the analyses take as input (common.smk).
 
 
 rule ensemble:
@@ -8,7 +9,8 @@ rule ensemble:
         blocks=BLOCKS,
         seeds=SEEDS,
     output:
-        directory(ENSEMBLE),
+        store=directory(ENSEMBLE),
+        manifest=ENSEMBLE_MANIFEST,
     log:
         f"{LOGS}/ensemble.log",
     benchmark:
@@ -16,4 +18,5 @@ rule ensemble:
     conda:
         ENV
     shell:
-        "fowt ensemble {input.blocks} --seeds {input.seeds} --output {output} > {log} 2>&1"
+        "fowt ensemble {input.blocks} --seeds {input.seeds} --output {output.store} --manifest {output.manifest}"
+        " > {log} 2>&1"

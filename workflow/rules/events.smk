@@ -14,12 +14,14 @@
 
 checkpoint events:
     input:
-        ensemble=ENSEMBLE,
+        ensemble=ENSEMBLE_INPUT,
     output:
         table=report(result("events"), caption=f"{REPORT}/events_table.rst", category="Events"),
         criteria=result("event_criteria"),
         levels=result("event_levels"),
     params:
+        ensemble=ENSEMBLE,
+        ensemble_content=ENSEMBLE_CONTENT,
         spec=json_param(STUDY.events_spec()),
     log:
         f"{LOGS}/events.log",
@@ -30,7 +32,7 @@ checkpoint events:
     conda:
         ENV
     shell:
-        "fowt events --ensemble {input.ensemble} --spec-json {params.spec:q} --output {output.table}"
+        "fowt events --ensemble {params.ensemble} --spec-json {params.spec:q} --output {output.table}"
         " --criteria {output.criteria} --levels {output.levels} > {log} 2>&1"
 
 
@@ -38,7 +40,7 @@ checkpoint events:
 # bands and envelope (one job for all events: they are cheap).
 rule event_figures:
     input:
-        ensemble=ENSEMBLE,
+        ensemble=ENSEMBLE_INPUT,
         bands=result("bands"),
         events=result("events"),
     output:
@@ -50,6 +52,9 @@ rule event_figures:
             subcategory="Event trajectories",
             labels={"event": "{event}"},
         ),
+    params:
+        ensemble=ENSEMBLE,
+        ensemble_content=ENSEMBLE_CONTENT,
     log:
         f"{LOGS}/event_figures.log",
     benchmark:
@@ -57,5 +62,5 @@ rule event_figures:
     conda:
         ENV
     shell:
-        "fowt event-figures --ensemble {input.ensemble} --bands {input.bands} --events {input.events}"
+        "fowt event-figures --ensemble {params.ensemble} --bands {input.bands} --events {input.events}"
         " --output-dir {output} > {log} 2>&1"

@@ -5,7 +5,7 @@
 
 rule extremes:
     input:
-        ensemble=ENSEMBLE,
+        ensemble=ENSEMBLE_INPUT,
     output:
         store=directory(result("extremes")),
         gev=report(result("gev_table"), caption=f"{REPORT}/gev_table.rst", category="Extremes"),
@@ -19,6 +19,8 @@ rule extremes:
             labels={"variable": "{variable}", "extreme": "{kind}"},
         ),
     params:
+        ensemble=ENSEMBLE,
+        ensemble_content=ENSEMBLE_CONTENT,
         spec=json_param(STUDY.extremes_spec()),
     log:
         f"{LOGS}/extremes.log",
@@ -29,5 +31,5 @@ rule extremes:
     conda:
         ENV
     shell:
-        "fowt extremes --ensemble {input.ensemble} --spec-json {params.spec:q} --output {output.store}"
+        "fowt extremes --ensemble {params.ensemble} --spec-json {params.spec:q} --output {output.store}"
         " --gev {output.gev} --cooccurrence {output.cooccurrence} --figures-dir {output.figures} > {log} 2>&1"

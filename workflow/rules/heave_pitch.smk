@@ -5,13 +5,15 @@
 
 rule heave_pitch:
     input:
-        ensemble=ENSEMBLE,
+        ensemble=ENSEMBLE_INPUT,
     output:
         store=directory(result("heave_pitch")),
         swapped=directory(result("pitch_heave")),
         pdfs=directory(result("heave_pitch_pdfs")),
         figure=report(result("heave_pitch_figure"), caption=f"{REPORT}/heave_pitch.rst", category="Extremes"),
     params:
+        ensemble=ENSEMBLE,
+        ensemble_content=ENSEMBLE_CONTENT,
         spec=json_param(STUDY.heave_pitch_spec()),
     log:
         f"{LOGS}/heave_pitch.log",
@@ -22,5 +24,5 @@ rule heave_pitch:
     conda:
         ENV
     shell:
-        "fowt heave-pitch --ensemble {input.ensemble} --spec-json {params.spec:q} --output {output.store}"
+        "fowt heave-pitch --ensemble {params.ensemble} --spec-json {params.spec:q} --output {output.store}"
         " --swapped {output.swapped} --pdfs {output.pdfs} --figure {output.figure} > {log} 2>&1"

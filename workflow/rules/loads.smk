@@ -5,11 +5,13 @@
 
 rule loads:
     input:
-        ensemble=ENSEMBLE,
+        ensemble=ENSEMBLE_INPUT,
     output:
         store=directory(result("loads")),
         table=result("loads_table"),
     params:
+        ensemble=ENSEMBLE,
+        ensemble_content=ENSEMBLE_CONTENT,
         spec=json_param(STUDY.loads_spec()),
     log:
         f"{LOGS}/loads.log",
@@ -20,5 +22,5 @@ rule loads:
     conda:
         ENV
     shell:
-        "fowt loads --ensemble {input.ensemble} --spec-json {params.spec:q} --output {output.store}"
+        "fowt loads --ensemble {params.ensemble} --spec-json {params.spec:q} --output {output.store}"
         " --table {output.table} > {log} 2>&1"

@@ -10,7 +10,7 @@
 
 rule event_reruns:
     input:
-        ensemble=ENSEMBLE,
+        ensemble=ENSEMBLE_INPUT,
         rotor=ancient(ROTOR_COPY),
         events=ancient(result("events")),
     output:
@@ -18,6 +18,8 @@ rule event_reruns:
         verdict=result("event_verdict"),
         figure=result("event_reruns_figure"),
     params:
+        ensemble=ENSEMBLE,
+        ensemble_content=ENSEMBLE_CONTENT,
         event=event_param,
         spec=json_param(STUDY.reruns_spec()),
         folder=lambda wildcards, output: os.path.dirname(output.families[0]),
@@ -29,7 +31,7 @@ rule event_reruns:
     conda:
         ENV
     shell:
-        "fowt event-reruns --ensemble {input.ensemble} --rotor-table {input.rotor} --event-json {params.event:q}"
+        "fowt event-reruns --ensemble {params.ensemble} --rotor-table {input.rotor} --event-json {params.event:q}"
         " --spec-json {params.spec:q} --threads {threads} --output-dir {params.folder}"
         " --verdict {output.verdict} --figure {output.figure} > {log} 2>&1"
 

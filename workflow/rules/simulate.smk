@@ -38,6 +38,8 @@ rule simulation_spec:
                 "rotor_table_license": STUDY.rotor.license,
                 # what a diverged trial does (not hashed: a block is the same either way unless one diverged)
                 "diverged_trials": STUDY.diverged_trials,
+                # trials per Zarr chunk and per batch of a block job (not hashed: values do not depend on it)
+                "chunk_size": STUDY.trials_per_chunk,
                 # settings the rotor table overrules, as requested (beside the integrated ones in "simulation")
                 **({"physics_requested": STUDY.physics_adjustments()} if STUDY.physics_adjustments() else {}),
             }
@@ -64,9 +66,13 @@ rule simulate_block:
         f"{BENCH}/simulate_block/{SIM_HASH}/trials-{{start}}-{{stop}}.tsv"
     threads: STUDY.threads
     resources:
+        # a batch of chunk_size trials in the kernel at a time, the block's float32 outputs kept
         mem_mb=lambda wildcards: 500
-        + (int(wildcards.stop) - int(wildcards.start))
-        * (STUDY.run.n_steps * 24 + STUDY.run.n_outputs * 12 * 8 * 3)
+        + (
+            min(int(wildcards.stop) - int(wildcards.start), STUDY.trials_per_chunk)
+            * (STUDY.run.n_steps * 24 + STUDY.run.n_outputs * 12 * 8 * 3)
+            + (int(wildcards.stop) - int(wildcards.start)) * STUDY.run.n_outputs * 12 * 4 * 2
+        )
         // 1_000_000,
         runtime=lambda wildcards: 10 + (int(wildcards.stop) - int(wildcards.start)) * STUDY.run.n_steps // 20_000 // 60,
     conda:

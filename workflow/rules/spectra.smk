@@ -7,12 +7,14 @@
 
 rule event_spectra:
     input:
-        ensemble=ENSEMBLE,
+        ensemble=ENSEMBLE_INPUT,
         events=ancient(result("events")),
     output:
         spectra=result("event_spectra"),
         figure=result("event_spectra_figure"),
     params:
+        ensemble=ENSEMBLE,
+        ensemble_content=ENSEMBLE_CONTENT,
         event=event_param,
         spec=json_param(STUDY.spectra_spec()),
     log:
@@ -22,7 +24,7 @@ rule event_spectra:
     conda:
         ENV
     shell:
-        "fowt event-spectra --ensemble {input.ensemble} --event-json {params.event:q} --spec-json {params.spec:q}"
+        "fowt event-spectra --ensemble {params.ensemble} --event-json {params.event:q} --spec-json {params.spec:q}"
         " --output {output.spectra} --figure {output.figure} > {log} 2>&1"
 
 

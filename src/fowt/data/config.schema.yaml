@@ -16,10 +16,17 @@ properties:
     minimum: 1
     maximum: 1000000
   block_size:
-    description: Trials per simulation job and per Zarr chunk along `trial`; block k holds trials k*B .. (k+1)*B-1.
+    description: Trials per simulation job (one block store each); block k holds trials k*B .. (k+1)*B-1.
     type: integer
     minimum: 1
     maximum: 1000000
+  chunk_size:
+    description: 'Trials per Zarr chunk along `trial` (and per batch a job simulates at once, which bounds its memory):
+      a divisor of block_size; null, or at least block_size, is one chunk per block. Not hashed.'
+    type: [integer, 'null']
+    default: null
+    ge: 1
+    le: 1000000
   seed_root:
     description: Root of the SeedSequence; trial i's streams depend on (seed_root, i) alone.
     type: integer

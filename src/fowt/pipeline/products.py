@@ -127,6 +127,9 @@ PRODUCTS: tuple[Product, ...] = (
             scope=BLOCK, item="ensemble", asset="block", roles=("data", "source")),
     _item("ensemble", ENSEMBLE_STORE, ZARR, "Ensemble of stochastic trials, dims (trial, time)", "ensemble",
           derived_from="seeds"),
+    Product("ensemble_manifest", "ensemble.json", JSON,
+            "What the ensemble holds (simulation, trials, blocks): the input of its analyses", "ensemble",
+            item="ensemble", asset="manifest", roles=METADATA_ROLES),
     # -- the analyses of the ensemble and the validation runs ------------------------------------
     _item("bands", "bands.zarr", ZARR, "Percentile bands across the ensemble at every time", "bands",
           figure="bands_figure", derived_from="ensemble"),

@@ -377,7 +377,11 @@ class StudyConfig(Section):
     n_trials: Integer = Field(ge=1, le=MAX_TRIALS, description="Number of stochastic trials (trajectories), trials 0 .. n_trials-1.")
     block_size: Integer = Field(
         ge=1, le=MAX_TRIALS,
-        description="Trials per simulation job and per Zarr chunk along `trial`; block k holds trials k*B .. (k+1)*B-1.")
+        description="Trials per simulation job (one block store each); block k holds trials k*B .. (k+1)*B-1.")
+    chunk_size: Integer | None = Field(
+        None, ge=1, le=MAX_TRIALS,
+        description="Trials per Zarr chunk along `trial` (and per batch a job simulates at once, which bounds "
+        "its memory): a divisor of block_size; null, or at least block_size, is one chunk per block. Not hashed.")
     seed_root: Integer = Field(ge=0, le=MAX_SEED, description="Root of the SeedSequence; trial i's streams depend on (seed_root, i) alone.")
     preset: Literal[tuple(PRESETS)] = Field(description="Physics preset.")  # type: ignore[valid-type]
     physics_overrides: Annotated[
@@ -429,6 +433,9 @@ class StudyConfig(Section):
         except (OSError, UnicodeDecodeError) as exc:
             raise fail(("rotor_table",), self.rotor.label, f"the file cannot be read as a rotor table ({exc})") from None
         self._physics = effective_physics(self._physics_requested, table_is_fine)
+        if self.block_size % self.trials_per_chunk:
+            raise fail(("chunk_size",), self.chunk_size,
+                       f"use a divisor of block_size ({self.block_size}), or null for one chunk per block")
         declared = self.declared_studies()
         baseline = self.comparison.baseline
         if baseline is not None and baseline not in declared:
@@ -518,6 +525,11 @@ class StudyConfig(Section):
 
     # -- blocks ---------------------------------------------------------------------------------
 
+    @property
+    def trials_per_chunk(self) -> int:
+        """Trials per Zarr chunk (and per simulated batch) of a block: ``chunk_size``, at most ``block_size``."""
+        return min(self.chunk_size or self.block_size, self.block_size)
+
     def blocks(self) -> list[tuple[int, int]]:
         """``(start, stop)`` of every block: block k holds trials k·B … min((k+1)·B, N) − 1."""
         return block_ranges(self.n_trials, self.block_size)
@@ -602,6 +614,7 @@ class StudyConfig(Section):
         return {
             "n_trials": self.n_trials,
             "block_size": self.block_size,
+            "chunk_size": self.trials_per_chunk,
             "seed_root": self.seed_root,
             "preset": self.physics.name,
             "physics_overrides": dict(self.physics_overrides),

@@ -2,8 +2,9 @@
 # `./dev cluster [snakemake options]` runs the study with it, in the two planning passes that keep
 # the grouping below (docs/cluster.md, which also lists every setting).
 #
-# Simulation blocks are grouped: `group-components: sim=10` packs 10 blocks (2,500 trials at the
-# default block_size) into one SLURM job, which runs them side by side on 10 cores.
+# Simulation blocks are grouped: `group-components: sim=10` packs 10 blocks (10,000 trials at the
+# default block_size of 1,000) into one SLURM job, which runs them side by side on 10 cores;
+# `--config block_size=250` makes that 2,500 trials per job (docs/cluster.md).
 # The light stages (seeds, spec, rotor-table copy, catalog, and the per-event gathers) run on the
 # submitting host (`localrules:` in the Snakefile).
 executor: slurm
@@ -27,7 +28,7 @@ set-threads:
 
 set-resources:
   simulate_block:
-    mem_mb: 1000                # one 250-trial block of the default study needs ~0.6 GB
+    mem_mb: 1500                # one 1,000-trial block of the default study needs ~1.2 GB
     runtime: 60
   bands:
     mem_mb: 4000

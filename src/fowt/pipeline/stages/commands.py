@@ -111,6 +111,7 @@ STAGES: tuple[Stage, ...] = (
         arg("blocks", nargs="+"),
         arg("--seeds", help="the seeds table to check and store with the trials"),
         OUTPUT,
+        arg("--manifest", help="also write what the ensemble holds to this JSON file"),
     )),
     Stage("bands", analyses.bands, "Percentile bands across the ensemble at every time.", (
         ENSEMBLE, arg("--percentiles", type=percentile_list, help="e.g. '12.5 50 87.5'"), OUTPUT, FIGURE,

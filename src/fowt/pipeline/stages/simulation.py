@@ -120,21 +120,29 @@ def simulate_block(
     rotor = load_rotor(rotor_table, simulation.get("rotor_table_sha256"))
     simulation_hash = config_hash(simulation)
     _check_block_folder(output, simulation_hash)
-    trials = list(range(start, stop))
-    log(f"simulate: trials {start}..{stop - 1} ({len(trials)}), simulation {simulation_hash}")
+    chunk = int(document.get("chunk_size") or stop - start)
+    batches = [list(range(first, min(first + chunk, stop))) for first in range(start, stop, chunk)]
+    log(f"simulate: trials {start}..{stop - 1} ({stop - start}) in {len(batches)} chunk(s) of {chunk}, "
+        f"simulation {simulation_hash}")
     started = time.perf_counter()
-    ds = simulate_trials(
-        trials,
-        int(simulation["seed_root"]),
-        physics=physics,
-        environment=environment,
-        run=run,
-        rotor_table=rotor,
-        wave_phases=simulation["wave_phases"],
-        threads=threads,
-        progress=not no_progress,
-        diverged=document.get("diverged_trials", "stop"),
-    )
+    parts = []
+    for number, batch in enumerate(batches, start=1):
+        part = simulate_trials(
+            batch,
+            int(simulation["seed_root"]),
+            physics=physics,
+            environment=environment,
+            run=run,
+            rotor_table=rotor,
+            wave_phases=simulation["wave_phases"],
+            threads=threads,
+            progress=not no_progress,
+            diverged=document.get("diverged_trials", "stop"),
+        )
+        parts.append(store.as_stored(part))
+        if len(batches) > 1:
+            log(f"simulate: chunk {number} of {len(batches)} done ({time.perf_counter() - started:.1f} s)")
+    ds = store.concat_trials(parts)
     elapsed = time.perf_counter() - started
     attrs = {
         "config_hash": simulation_hash,
@@ -144,10 +152,10 @@ def simulate_block(
         "block_start": start,
         "block_stop": stop,
     }
-    store.write_block(ds, output, attrs=attrs)
+    store.write_block(ds, output, attrs=attrs, chunk_trials=chunk)
     for entry in store.diverged_trials(ds.attrs):
         log(f"simulate: excluded {entry['reason']}")
-    log(f"simulate: {len(trials)} trials in {elapsed:.1f} s -> {output}")
+    log(f"simulate: {stop - start} trials in {elapsed:.1f} s -> {output}")
 
 
 def _rotor_provenance(document: dict[str, Any], ds: Any, rotor_table: str) -> dict[str, Any]:
@@ -160,12 +168,15 @@ def _rotor_provenance(document: dict[str, Any], ds: Any, rotor_table: str) -> di
     }
 
 
-def ensemble(*, blocks: list[str], output: str, seeds: str | None = None) -> None:
+def ensemble(*, blocks: list[str], output: str, seeds: str | None = None, manifest: str | None = None) -> None:
     """Assemble the simulation ``blocks`` into one ensemble store (one chunk per block), their seeds
-    checked against the seeds table ``seeds`` and stored with the trials."""
+    checked against the seeds table ``seeds`` and stored with the trials; ``manifest``: where to
+    write what it holds (:func:`fowt.store.ensemble_manifest`)."""
     from fowt import store
 
     table = read_seeds(seeds) if seeds else None
     started = time.perf_counter()
     store.build_ensemble(blocks, output, seeds=table)
+    if manifest:
+        store.write_text_atomic(manifest, json.dumps(store.ensemble_manifest(output), indent=2, sort_keys=True) + "\n")
     log(f"ensemble: {len(blocks)} blocks in {time.perf_counter() - started:.1f} s -> {output}")
