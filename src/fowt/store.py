@@ -798,6 +798,22 @@ def ensemble_manifest(store: str | os.PathLike) -> dict[str, Any]:
     return {"store": Path(store).name, **{key: attrs[key] for key in MANIFEST_ATTRS if key in attrs}}
 
 
+#: How the manifests of a results folder's ensembles are named (``ensemble-<key>.json``).
+MANIFEST_GLOB = "ensemble-*.json"
+
+
+def write_manifest(store: str | os.PathLike, manifest: str | os.PathLike) -> Path:
+    """Write :func:`ensemble_manifest` of ``store`` to ``manifest`` (atomically), then remove the
+    other manifests beside it: only the ensemble's current one may exist, or a later return to an
+    earlier configuration would find its manifest and take the ensemble as unchanged."""
+    manifest = Path(manifest)
+    write_text_atomic(manifest, json.dumps(ensemble_manifest(store), indent=2, sort_keys=True) + "\n")
+    for other in manifest.parent.glob(MANIFEST_GLOB):
+        if other != manifest:
+            other.unlink()
+    return manifest
+
+
 def open_product(results: str | os.PathLike, name: str, **kwargs: Any) -> xr.Dataset:
     """An analysis product (``bands``, ``distributions``, ``steady``, ``kd_sweep``) of a results folder or URL."""
     return open_store(product_location(results, f"{name}.zarr"), **kwargs)

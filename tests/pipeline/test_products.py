@@ -25,6 +25,7 @@ RULES = REPO / "workflow" / "rules"
 #: A value for each kind of path field, to fill every template.
 SAMPLE_FIELDS = {
     "simulation_hash": "0123456789abcdef",
+    "ensemble_key": "fedcba9876543210",
     "sha256": "33c6c91eefbf09418eed0ef61ee5bbd975baed1e4d5f399259e457bfeb107c1a",
     "suffix": ".nc",
     "start": 250,
@@ -54,7 +55,7 @@ def test_names_are_unique_and_references_name_products():
         assert product.media_type, product.name
         assert (product.kind == products.FOLDER) == (product.files is not None), product.name
     assert all(products.get(item.figure).kind == products.PNG for item in products.items() if item.figure)
-    assert [p.name for p in products.of_scope(products.STUDY) if p.fields] == ["simulation_spec"]
+    assert [p.name for p in products.of_scope(products.STUDY) if p.fields] == ["simulation_spec", "ensemble_manifest"]
     with pytest.raises(KeyError, match="no product 'nothing'"):
         products.get("nothing")
 

@@ -6,7 +6,6 @@ from __future__ import annotations
 import base64
 import subprocess
 import sys
-
 from collections import Counter
 
 import pytest
@@ -72,12 +71,14 @@ def test_a_deleted_ensemble_is_rebuilt_and_nothing_downstream_re_runs(work, base
     import shutil
 
     results = work / "results"
-    manifest = (results / "ensemble.json").read_text()
+    (manifest_path,) = results.glob("ensemble-*.json")
+    manifest = manifest_path.read_text()
     products = {name: tree_digest(results / name) for name in ("bands.zarr", "extremes.zarr", "events.csv")}
     shutil.rmtree(results / "ensemble.zarr")
     assert planned_jobs(work) == Counter(ensemble=1, catalog=1, all=1)
     run(work)
-    assert (results / "ensemble.json").read_text() == manifest
+    assert [p.name for p in results.glob("ensemble-*.json")] == [manifest_path.name]
+    assert manifest_path.read_text() == manifest
     assert {name: tree_digest(results / name) for name in products} == products
     for name, values in ensemble_arrays(base).items():
         assert ensemble_arrays(work)[name].tobytes() == values.tobytes(), name

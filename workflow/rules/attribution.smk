@@ -15,7 +15,6 @@ rule attribution:
         figure=report(result("attribution_figure"), caption=f"{REPORT}/attribution.rst", category="Re-runs"),
     params:
         ensemble=ENSEMBLE,
-        ensemble_content=ENSEMBLE_CONTENT,
         spec=json_param(STUDY.population_spec()),
     log:
         f"{LOGS}/attribution.log",

@@ -10,7 +10,6 @@ rule bands:
         figure=report(result("bands_figure"), caption=f"{REPORT}/bands.rst", category="Ensemble"),
     params:
         ensemble=ENSEMBLE,
-        ensemble_content=ENSEMBLE_CONTENT,
         percentiles=" ".join(f"{p:g}" for p in STUDY.bands.percentiles),
     log:
         f"{LOGS}/bands.log",

@@ -35,7 +35,7 @@ SIM_HASH = STUDY.simulation_hash
 def result(name, **fields):
     """Product ``name``'s path (fowt.pipeline.products) under results/: the simulation hash and
     ``fields`` filled in, the other fields left as wildcards (``{event}``, ``{start}``, ...)."""
-    return f"{RESULTS}/{products.pattern(name, simulation_hash=SIM_HASH, **fields)}"
+    return f"{RESULTS}/{products.pattern(name, simulation_hash=SIM_HASH, ensemble_key=STUDY.ensemble_key, **fields)}"
 
 
 SIM_SPEC = result("simulation_spec")
@@ -55,19 +55,13 @@ def json_param(value):
     return fowt.pipeline.config.canonical_json(value)
 
 
-# The ensemble's consumers take its manifest as an `ancient` input and what decides the ensemble's
-# content as a param, with the store's path as another: an ensemble rebuilt from the same blocks
-# (deleted, corrupted, a block re-simulated) re-runs nothing downstream, while other trials or
-# another simulation re-run them through the param (docs/pipeline.md, "What re-runs").
+# The ensemble's consumers take its manifest as an `ancient` input (the store's path as a param).
+# The manifest is named by what decides the ensemble's values (STUDY.ensemble_key: the
+# simulation, the trials), and the ensemble stage removes every other manifest: an ensemble rebuilt
+# from the same blocks (deleted, corrupted, a block re-simulated) leaves that file in place and
+# re-runs nothing downstream, while other trials or another simulation need another manifest,
+# which is then missing, and re-run them (docs/pipeline.md, "What re-runs").
 ENSEMBLE_INPUT = ancient(ENSEMBLE_MANIFEST)
-ENSEMBLE_CONTENT = json_param(
-    {
-        "simulation_hash": SIM_HASH,
-        "n_trials": STUDY.n_trials,
-        "block_size": STUDY.block_size,
-        "diverged_trials": STUDY.diverged_trials,
-    }
-)
 
 
 # -- the flagged events (a checkpoint, events.smk): input functions reading its table ----------

@@ -10,7 +10,6 @@ rule distributions:
         figure=report(result("distributions_figure"), caption=f"{REPORT}/distributions.rst", category="Ensemble"),
     params:
         ensemble=ENSEMBLE,
-        ensemble_content=ENSEMBLE_CONTENT,
         bins=STUDY.distributions.bins,
         stride=STUDY.distributions.stride,
     log:

@@ -21,7 +21,6 @@ checkpoint events:
         levels=result("event_levels"),
     params:
         ensemble=ENSEMBLE,
-        ensemble_content=ENSEMBLE_CONTENT,
         spec=json_param(STUDY.events_spec()),
     log:
         f"{LOGS}/events.log",
@@ -54,7 +53,6 @@ rule event_figures:
         ),
     params:
         ensemble=ENSEMBLE,
-        ensemble_content=ENSEMBLE_CONTENT,
     log:
         f"{LOGS}/event_figures.log",
     benchmark:

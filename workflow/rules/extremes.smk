@@ -20,7 +20,6 @@ rule extremes:
         ),
     params:
         ensemble=ENSEMBLE,
-        ensemble_content=ENSEMBLE_CONTENT,
         spec=json_param(STUDY.extremes_spec()),
     log:
         f"{LOGS}/extremes.log",

@@ -13,7 +13,6 @@ rule heave_pitch:
         figure=report(result("heave_pitch_figure"), caption=f"{REPORT}/heave_pitch.rst", category="Extremes"),
     params:
         ensemble=ENSEMBLE,
-        ensemble_content=ENSEMBLE_CONTENT,
         spec=json_param(STUDY.heave_pitch_spec()),
     log:
         f"{LOGS}/heave_pitch.log",

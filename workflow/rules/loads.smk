@@ -11,7 +11,6 @@ rule loads:
         table=result("loads_table"),
     params:
         ensemble=ENSEMBLE,
-        ensemble_content=ENSEMBLE_CONTENT,
         spec=json_param(STUDY.loads_spec()),
     log:
         f"{LOGS}/loads.log",

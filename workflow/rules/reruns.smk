@@ -19,7 +19,6 @@ rule event_reruns:
         figure=result("event_reruns_figure"),
     params:
         ensemble=ENSEMBLE,
-        ensemble_content=ENSEMBLE_CONTENT,
         event=event_param,
         spec=json_param(STUDY.reruns_spec()),
         folder=lambda wildcards, output: os.path.dirname(output.families[0]),

@@ -38,8 +38,10 @@ rule simulation_spec:
                 "rotor_table_license": STUDY.rotor.license,
                 # what a diverged trial does (not hashed: a block is the same either way unless one diverged)
                 "diverged_trials": STUDY.diverged_trials,
-                # trials per Zarr chunk and per batch of a block job (not hashed: values do not depend on it)
-                "chunk_size": STUDY.trials_per_chunk,
+                # trials per Zarr chunk and per batch of a block job, as configured: a block takes at
+                # most its own size (not hashed: values do not depend on it; not resolved against
+                # block_size, so that a block_size change does not rewrite this file)
+                "chunk_size": STUDY.chunk_size,
                 # settings the rotor table overrules, as requested (beside the integrated ones in "simulation")
                 **({"physics_requested": STUDY.physics_adjustments()} if STUDY.physics_adjustments() else {}),
             }

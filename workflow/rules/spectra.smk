@@ -14,7 +14,6 @@ rule event_spectra:
         figure=result("event_spectra_figure"),
     params:
         ensemble=ENSEMBLE,
-        ensemble_content=ENSEMBLE_CONTENT,
         event=event_param,
         spec=json_param(STUDY.spectra_spec()),
     log:

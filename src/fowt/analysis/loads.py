@@ -47,6 +47,13 @@ TENSION_ATTRS = {"units": "N", "long_name": "mean axial tension per tendon"}
 DEFAULT_CHANNELS: tuple[str, ...] = (TENSION,)
 
 
+#: The float64 bytes of one array of a block of trials: the derived tension holds about ten such
+#: arrays at once (three states and its intermediates), and the per-trial rainflow count does not
+#: get faster with bigger blocks, so a small block keeps the stage's memory small (10,000 trials:
+#: 3.8 GB with 256 MiB blocks).
+LOADS_BLOCK_BYTES: int = 32 * 2**20
+
+
 def _is_axial(ensemble: xr.Dataset) -> bool:
     """Whether the stored ``tendon_tension`` is the axial tension (the Q8 switch off)."""
     import json
@@ -159,10 +166,11 @@ def damage_equivalent_loads(
     *,
     wohler_exponent: float,
     reference_cycles: float,
-    max_block_bytes: int = 256 * 2**20,
+    max_block_bytes: int = LOADS_BLOCK_BYTES,
 ) -> xr.Dataset:
     """Per-trial DELs of ``channels`` (``<channel>_del``, dims ``trial``), reading the ensemble in
-    blocks of whole trials (see the module docstring for the definition and units)."""
+    blocks of whole trials of at most ``max_block_bytes`` float64 per array (see the module
+    docstring for the definition and units)."""
     n_trials = int(ensemble.sizes[TRIAL_DIM])
     n_time = int(ensemble.sizes[TIME_DIM])
     out: dict[str, xr.DataArray] = {}

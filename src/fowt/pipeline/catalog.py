@@ -327,7 +327,8 @@ def _extra_assets(results: Path, item_id: str, attrs: Mapping[str, Any]) -> list
 
 
 def _simulation_assets(results: Path, attrs: Mapping[str, Any]) -> list[Asset]:
-    """The ensemble's sources (its attributes name them): the simulation spec, the rotor table and every block."""
+    """The ensemble's sources (its attributes name them): the simulation spec, the rotor table and every
+    block; and its manifest."""
     simulation_hash = attrs.get("config_hash")
     if not simulation_hash:
         return []
@@ -336,6 +337,9 @@ def _simulation_assets(results: Path, attrs: Mapping[str, Any]) -> list[Asset]:
     spec_path = results / products.path(spec.name, simulation_hash=simulation_hash)
     if spec_path.exists():
         out.append((spec.asset, spec_path, spec.media_type, list(spec.roles), spec.description))
+    manifest = products.get("ensemble_manifest")
+    for path in sorted(results.glob(products.path(manifest.name, ensemble_key="*"))):
+        out.append((manifest.asset, path, manifest.media_type, list(manifest.roles), manifest.description))
     rotor = products.get("rotor_table")
     sha = str(attrs.get("rotor_table_sha256", ""))
     for table in sorted(results.glob(products.path(rotor.name, sha256=sha, suffix="*"))) if sha else []:

@@ -27,7 +27,8 @@ def study_folders(name: str) -> dict[str, str]:
 
 def study_result(name: str, study: StudyConfig, product: str, **fields: object) -> str:
     """Product ``product`` of study ``name`` (fields not given stay ``{wildcards}``)."""
-    relative = products.pattern(product, simulation_hash=study.simulation_hash, **fields)
+    relative = products.pattern(product, simulation_hash=study.simulation_hash, ensemble_key=study.ensemble_key,
+                                **fields)
     return f"{study_folders(name)['results']}/{relative}"
 
 

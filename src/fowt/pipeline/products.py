@@ -127,7 +127,7 @@ PRODUCTS: tuple[Product, ...] = (
             scope=BLOCK, item="ensemble", asset="block", roles=("data", "source")),
     _item("ensemble", ENSEMBLE_STORE, ZARR, "Ensemble of stochastic trials, dims (trial, time)", "ensemble",
           derived_from="seeds"),
-    Product("ensemble_manifest", "ensemble.json", JSON,
+    Product("ensemble_manifest", "ensemble-{ensemble_key}.json", JSON,
             "What the ensemble holds (simulation, trials, blocks): the input of its analyses", "ensemble",
             item="ensemble", asset="manifest", roles=METADATA_ROLES),
     # -- the analyses of the ensemble and the validation runs ------------------------------------

@@ -552,6 +552,15 @@ class StudyConfig(Section):
     def simulation_hash(self) -> str:
         return config_hash(self.simulation_spec())
 
+    @property
+    def ensemble_key(self) -> str:
+        """What decides the ensemble's blocks, hashed: the simulation, its trials, their blocks and what
+        a diverged trial does. It names the ensemble's manifest, which every consumer of the ensemble
+        takes as input: a new key re-runs them (and, the manifest being the ensemble's output, the
+        ensemble), the same key does not, even when the ensemble itself is rebuilt."""
+        return config_hash({"simulation_hash": self.simulation_hash, "n_trials": self.n_trials,
+                            "block_size": self.block_size, "diverged_trials": self.diverged_trials})
+
     def steady_run(self) -> RunSettings:
         """The steady runs' time grid: the study's dt and output step, the steady duration, no spin-up."""
         return RunSettings(

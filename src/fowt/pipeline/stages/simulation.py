@@ -120,7 +120,7 @@ def simulate_block(
     rotor = load_rotor(rotor_table, simulation.get("rotor_table_sha256"))
     simulation_hash = config_hash(simulation)
     _check_block_folder(output, simulation_hash)
-    chunk = int(document.get("chunk_size") or stop - start)
+    chunk = min(int(document.get("chunk_size") or stop - start), stop - start)
     batches = [list(range(first, min(first + chunk, stop))) for first in range(start, stop, chunk)]
     log(f"simulate: trials {start}..{stop - 1} ({stop - start}) in {len(batches)} chunk(s) of {chunk}, "
         f"simulation {simulation_hash}")
@@ -178,5 +178,5 @@ def ensemble(*, blocks: list[str], output: str, seeds: str | None = None, manife
     started = time.perf_counter()
     store.build_ensemble(blocks, output, seeds=table)
     if manifest:
-        store.write_text_atomic(manifest, json.dumps(store.ensemble_manifest(output), indent=2, sort_keys=True) + "\n")
+        store.write_manifest(output, manifest)
     log(f"ensemble: {len(blocks)} blocks in {time.perf_counter() - started:.1f} s -> {output}")
