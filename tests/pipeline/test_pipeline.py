@@ -489,7 +489,7 @@ def test_snakemake_triggers_do_not_resimulate(work, tmp_path):
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGKILL], ids=["ctrl-c", "kill-9"])
-def test_killed_run_keeps_finished_blocks_and_never_reads_unfinished_ones(base, tmp_path, signum):
+def test_killed_run_keeps_finished_blocks_and_never_reads_unfinished_ones(tmp_path, signum):
     workdir = tmp_path / "killed"
     workdir.mkdir()
     n_trials = 12
@@ -538,10 +538,14 @@ def test_killed_run_keeps_finished_blocks_and_never_reads_unfinished_ones(base, 
     run(workdir, "--config", f"n_trials={n_trials}")
     assert {p.name: tree_digest(p) for p in done} == digests
     assert not list(simdir.glob("*.tmp-*"))
-    ens = ensemble_arrays(workdir)
-    reference = ensemble_arrays(base)
-    for name in VARIABLES:
-        assert ens[name][:4].tobytes() == reference[name].tobytes(), name
+    # the resumed ensemble is bitwise the one of an uninterrupted run
+    uninterrupted = tmp_path / "uninterrupted"
+    uninterrupted.mkdir()
+    run(uninterrupted, "--config", f"n_trials={n_trials}", "--", "results/ensemble.zarr")
+    ens, reference = ensemble_arrays(workdir), ensemble_arrays(uninterrupted)
+    assert ens.keys() == reference.keys()
+    for name, values in reference.items():
+        assert ens[name].tobytes() == values.tobytes(), name
 
 
 # ----------------------------------------------------------------------------------------------
