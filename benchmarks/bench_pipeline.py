@@ -26,8 +26,8 @@ Where ``../shared`` sits beside the checkout, it then times the yardstick
 runs the yardstick's kernel time for the study and each run's per-block overhead: the blocks' CPU
 time beyond fowt's kernel time for the same trials.
 
-Targets for the full default run (10,000 trials, ``snakemake -c2``): ≤ 15 min wall,
-≤ 4 GB peak memory, store ≤ 2 GB. Linux only (reads /proc).
+Targets for the full default run (10,000 trials, ``snakemake -c2``): ≤ 8 min wall,
+≤ 2 GB peak memory, store ≤ 2 GB. Linux only (reads /proc).
 """
 
 from __future__ import annotations
@@ -46,7 +46,8 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 OUTPUT = REPO / "benchmarks" / "output"
-TARGETS = {"wall_s": 15 * 60, "peak_rss_bytes": 4 * 10**9, "store_bytes": 2 * 10**9}
+#: issue 12: the whole study in 8 minutes on two cores and 2 GB; the store at most 2 GB
+TARGETS = {"wall_s": 8 * 60, "peak_rss_bytes": 2 * 10**9, "store_bytes": 2 * 10**9}
 FULL_TRIALS = 10_000
 SCALES_WITH_TRIALS = ("simulate_block", "ensemble", "bands", "distributions", "seeds")
 PAGE = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096
