@@ -16,7 +16,7 @@ import pytest
 
 SRC = Path(__file__).resolve().parents[1] / "src" / "fowt"
 LAYERS: tuple[tuple[str, ...], ...] = (
-    ("fowt.errors", "fowt.variables", "fowt.palette"),
+    ("fowt.errors", "fowt.variables", "fowt.palette", "fowt.checksums"),
     ("fowt.model.constants", "fowt.model.kernel"),
     ("fowt.model",),
     ("fowt.inputs",),

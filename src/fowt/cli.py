@@ -386,7 +386,7 @@ def _verify_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _verify(args: argparse.Namespace) -> int:
-    from fowt.store import has_checksums, verify_store
+    from fowt.checksums import has_checksums, verify_store
 
     root = args.results
     if not root.is_dir():
