@@ -3,7 +3,7 @@
 Layout of a results folder (see docs/pipeline.md for the whole map)::
 
     results/blocks/<simhash>/trials-0000000-0000250.zarr   one simulation block (trials 0..249)
-    results/ensemble.zarr                                   every trial, one chunk per block
+    results/ensemble.zarr                                   every trial, chunks of chunk_size trials
     results/bands.zarr, distributions.zarr, ...             analysis products
 
 Every store is Zarr v3 with consolidated metadata (so it opens over plain HTTP, where a folder

@@ -56,8 +56,8 @@ def json_param(value):
 
 
 # The ensemble's consumers take its manifest as an `ancient` input (the store's path as a param).
-# The manifest is named by what decides the ensemble's values (STUDY.ensemble_key: the
-# simulation, the trials), and the ensemble stage removes every other manifest: an ensemble rebuilt
+# The manifest is named by what decides the ensemble's blocks (STUDY.ensemble_key: the
+# simulation, the trials, their blocks), and the ensemble stage removes every other manifest: an ensemble rebuilt
 # from the same blocks (deleted, corrupted, a block re-simulated) leaves that file in place and
 # re-runs nothing downstream, while other trials or another simulation need another manifest,
 # which is then missing, and re-run them (docs/pipeline.md, "What re-runs").

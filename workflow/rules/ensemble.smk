@@ -1,6 +1,6 @@
-# ensemble: one store over all blocks (results/ensemble.zarr), one chunk per block. Full blocks'
-# chunk files are hard-linked into it (no re-encoding, no extra disk); a short last block is
-# re-encoded. Open it with fowt.open_ensemble("results") or xarray.open_zarr. Its manifest
+# ensemble: one store over all blocks (results/ensemble.zarr), chunked as the blocks are
+# (chunk_size trials). Their full chunk files are hard-linked into it (no re-encoding, no extra
+# disk); a short last chunk is re-encoded. Open it with fowt.open_ensemble("results") or xarray.open_zarr. Its manifest
 # (results/ensemble-<key>.json) is what the analyses take as input (common.smk).
 
 

@@ -107,7 +107,7 @@ STAGES: tuple[Stage, ...] = (
         THREADS,
         arg("--no-progress", action="store_true"),
     )),
-    Stage("ensemble", simulation.ensemble, "Assemble the blocks into one ensemble store (one chunk per block).", (
+    Stage("ensemble", simulation.ensemble, "Assemble the blocks into one ensemble store (chunked as the blocks) and its manifest.", (
         arg("blocks", nargs="+"),
         arg("--seeds", help="the seeds table to check and store with the trials"),
         OUTPUT,

@@ -169,7 +169,7 @@ def _rotor_provenance(document: dict[str, Any], ds: Any, rotor_table: str) -> di
 
 
 def ensemble(*, blocks: list[str], output: str, seeds: str | None = None, manifest: str | None = None) -> None:
-    """Assemble the simulation ``blocks`` into one ensemble store (one chunk per block), their seeds
+    """Assemble the simulation ``blocks`` into one ensemble store (chunked as the blocks), their seeds
     checked against the seeds table ``seeds`` and stored with the trials; ``manifest``: where to
     write what it holds (:func:`fowt.store.ensemble_manifest`)."""
     from fowt import store
