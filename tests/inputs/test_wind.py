@@ -231,9 +231,10 @@ def test_series_depends_only_on_its_generator(n_samples):
     assert generator.bit_generator.state == reference.bit_generator.state
 
 
-@pytest.mark.parametrize("n_samples", [9, 10])
+@pytest.mark.parametrize("n_samples", [9, 10, 40_001])
 def test_documented_draw_order(n_samples):
-    """Rebuild u and v from the module docstring's recipe."""
+    """Rebuild u and v from the module docstring's recipe with NumPy's FFT: the same bits (40,001 is
+    the study's record length; the synthesis transforms with SciPy's FFT, which must agree)."""
     normals = rng(8).standard_normal((2, 2, n_samples // 2))
     df_hz = 1.0 / (n_samples * DT_S)
     f_hz = df_hz * np.arange(1, n_samples // 2 + 1)
@@ -245,7 +246,7 @@ def test_documented_draw_order(n_samples):
         expected = np.fft.irfft(coefficients, n=n_samples)
         expected *= wind.iec_sigma1_mps(V_MPS, "B") / expected.std()
         actual = wind.synthesize_components(V_MPS, n_samples, DT_S, rng(8))[index]
-        np.testing.assert_allclose(actual, expected, rtol=1e-12)
+        np.testing.assert_array_equal(actual, expected)
 
 
 # ---------------------------------------------------------------- argument validation

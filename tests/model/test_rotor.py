@@ -93,6 +93,24 @@ def test_aerodyn_decimals_differ_from_raw_float32(aerodyn, aerodyn_table_path):
     assert (aerodyn.cp != raw_cp).mean() > 0.9
 
 
+@pytest.mark.parametrize("decimals", [2, 6])
+def test_vectorised_decimals_equal_the_text_definition(aerodyn_table_path, decimals):
+    """The division route of the decimal recovery against float(f"{x:.{d}f}") value by value: the
+    table's raw float32 values, random ones over many magnitudes, and exact binary ties."""
+    from fowt.model.rotor import _text_decimal, _text_decimals
+
+    xr = pytest.importorskip("xarray")
+    with xr.open_dataset(aerodyn_table_path) as dataset:
+        raw = np.concatenate([dataset[name].values.astype(np.float64).ravel() for name in ("C_p", "C_t", "TSR_values", "pitch_angles")])
+    generator = np.random.default_rng(5)
+    random = generator.standard_normal(20_000) * 10.0 ** generator.integers(-8, 12, 20_000)
+    ties = np.array([0.125, -0.125, 0.375, 2.5e-7, -2.5e-7, 0.0, -0.0, 1e17, np.inf, np.nan])
+    values = np.concatenate([raw, random, ties])
+    expected = np.array([_text_decimal(value, decimals) for value in values.tolist()])
+    np.testing.assert_array_equal(_text_decimals(values, decimals), expected)
+    assert np.array_equal(np.signbit(_text_decimals(values, decimals)), np.signbit(expected))
+
+
 def test_is_fine(aerodyn):
     assert aerodyn.is_fine
     assert not bundled_rotor_table("rosco").is_fine

@@ -28,6 +28,7 @@ generator's state (never on NumPy's global state), and both models share the sam
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import re
@@ -35,6 +36,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import scipy.fft
 
 from fowt.errors import FowtInputError
 from fowt.inputs.environment import TURBULENCE_CLASSES, WIND_MODELS
@@ -157,6 +159,23 @@ def target_psd(
     return kaimal_psd(frequencies_hz, mean_speed_mps, sigma, length)
 
 
+@functools.lru_cache(maxsize=8)
+def _coefficient_amplitudes(
+    mean_speed_mps: float, n_samples: int, dt_s: float, model: str, turbulence_class: str, hub_height_m: float
+) -> np.ndarray:
+    """(N/2) √(S_c(f_k) Δf) for c = u, v and k = 1 .. N//2, shape (2, N//2), read-only.
+
+    The same for every trial of a study, so computed once per process.
+    """
+    n_bins = n_samples // 2
+    df_hz = 1.0 / (n_samples * dt_s)
+    f_hz = df_hz * np.arange(1, n_bins + 1)
+    psd = np.stack([target_psd(f_hz, mean_speed_mps, c, model, turbulence_class, hub_height_m) for c in COMPONENTS])
+    amplitude = 0.5 * n_samples * np.sqrt(psd * df_hz)
+    amplitude.flags.writeable = False
+    return amplitude
+
+
 def synthesize_components(
     mean_speed_mps: float,
     n_samples: int,
@@ -177,16 +196,18 @@ def synthesize_components(
         raise FowtInputError(f"rng: {type(rng).__name__} is not allowed; use a numpy.random.Generator")
     parameters = turbulence_parameters(mean_speed_mps, model, turbulence_class, hub_height_m)
     n_bins = n_samples // 2
-    df_hz = 1.0 / (n_samples * dt_s)
-    f_hz = df_hz * np.arange(1, n_bins + 1)
+    amplitude = _coefficient_amplitudes(
+        float(mean_speed_mps), n_samples, dt_s, model, turbulence_class, float(hub_height_m)
+    )
     normals = rng.standard_normal((len(COMPONENTS), 2, n_bins))
-    psd = np.stack([target_psd(f_hz, mean_speed_mps, c, model, turbulence_class, hub_height_m) for c in COMPONENTS])
-    amplitude = 0.5 * n_samples * np.sqrt(psd * df_hz)
     coefficients = np.zeros((len(COMPONENTS), n_bins + 1), dtype=complex)
-    coefficients[:, 1:] = amplitude * (normals[:, 0] + 1j * normals[:, 1])
+    coefficients.real[:, 1:] = amplitude * normals[:, 0]
+    coefficients.imag[:, 1:] = amplitude * normals[:, 1]
     if n_samples % 2 == 0:
         coefficients[:, -1] = math.sqrt(2.0) * amplitude[:, -1] * normals[:, 0, -1]
-    series = np.fft.irfft(coefficients, n=n_samples, axis=1)
+    # SciPy's pocketfft gives NumPy's bits (tests/inputs/test_wind.py checks it) and transforms a
+    # study's odd record length (n_steps + 1 = 40001 = 13 · 17 · 181) about 1.5 times as fast.
+    series = scipy.fft.irfft(coefficients, n=n_samples, axis=1)
     sigma = np.array([parameters[c][0] for c in COMPONENTS])
     series *= (sigma / series.std(axis=1))[:, np.newaxis]
     return series[0], series[1]

@@ -22,7 +22,7 @@ import dataclasses
 import functools
 import os
 from bisect import bisect_left, bisect_right
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -272,21 +272,27 @@ def _rosco_block(
 
 
 def _read_netcdf(path: Path) -> RotorTable:
-    """Read the AeroDyn-layout netCDF and recover the decimals of the authors' text."""
+    """Read the AeroDyn-layout netCDF and recover the decimals of the authors' text.
+
+    Read with netCDF4 itself: xarray's opener costs every job that loads a table 0.3 s more.
+    """
     _require_netcdf_signature(path)
     try:
-        import xarray as xr  # here: reading a table's grid or a ROSCO table needs no xarray
+        import netCDF4
 
-        with xr.open_dataset(path) as dataset:
-            _require_netcdf_layout(dataset, path)
-            tsr = dataset[_NC_TSR].values
-            pitch_deg = dataset[_NC_PITCH].values
-            cp = dataset[_NC_CP].transpose(_NC_TSR, _NC_PITCH).values
-            ct = dataset[_NC_CT].transpose(_NC_TSR, _NC_PITCH).values
+        with netCDF4.Dataset(path) as dataset:
+            _require_netcdf_layout(dataset.variables, path)
+            tsr, pitch_deg = (_netcdf_values(dataset.variables[name]) for name in (_NC_TSR, _NC_PITCH))
+            cp, ct = (
+                _netcdf_values(dataset.variables[name]).transpose(
+                    [dataset.variables[name].dimensions.index(dim) for dim in (_NC_TSR, _NC_PITCH)]
+                )
+                for name in (_NC_CP, _NC_CT)
+            )
     except FowtInputError:
         raise
-    except (OSError, ValueError, RuntimeError) as exc:
-        # netCDF4/xarray report malformed files with these; keep the report to one line.
+    except (OSError, ValueError, RuntimeError, IndexError) as exc:
+        # netCDF4 reports malformed files with these; keep the report to one line.
         raise FowtInputError(f"rotor table {path}: not a readable netCDF file ({_one_line(exc)})") from exc
     return RotorTable(
         tsr=_text_decimals(tsr, _TSR_DECIMALS),
@@ -296,6 +302,11 @@ def _read_netcdf(path: Path) -> RotorTable:
         ct=_text_decimals(ct, _COEFFICIENT_DECIMALS),
         source=str(path),
     )
+
+
+def _netcdf_values(variable: Any) -> np.ndarray:
+    """A netCDF variable's values as CF decoding gives them (scale and offset applied, fill values NaN)."""
+    return np.ma.filled(np.ma.asarray(variable[:], dtype=np.float64), np.nan)
 
 
 def _require_netcdf_signature(path: Path) -> None:
@@ -312,30 +323,49 @@ def _require_netcdf_signature(path: Path) -> None:
         )
 
 
-def _require_netcdf_layout(dataset: Any, path: Path) -> None:
-    missing = [name for name in (_NC_CP, _NC_CT, _NC_TSR, _NC_PITCH) if name not in dataset.variables]
+def _require_netcdf_layout(variables: Mapping[str, Any], path: Path) -> None:
+    missing = [name for name in (_NC_CP, _NC_CT, _NC_TSR, _NC_PITCH) if name not in variables]
     if missing:
         raise FowtInputError(
             f"rotor table {path}: missing variable(s) {', '.join(missing)}; "
             f"needed are {_NC_CP}, {_NC_CT}, {_NC_TSR}, {_NC_PITCH}"
         )
     for name, dims in ((_NC_TSR, (_NC_TSR,)), (_NC_PITCH, (_NC_PITCH,))):
-        if dataset[name].dims != dims:
+        if tuple(variables[name].dimensions) != dims:
             raise FowtInputError(
-                f"rotor table {path}: variable {name} has dimensions {dataset[name].dims}; allowed is {dims}"
+                f"rotor table {path}: variable {name} has dimensions {tuple(variables[name].dimensions)}; "
+                f"allowed is {dims}"
             )
     for name in (_NC_CP, _NC_CT):
-        if set(dataset[name].dims) != {_NC_TSR, _NC_PITCH} or dataset[name].ndim != 2:
+        dims = tuple(variables[name].dimensions)
+        if set(dims) != {_NC_TSR, _NC_PITCH} or len(dims) != 2:
             raise FowtInputError(
-                f"rotor table {path}: variable {name} has dimensions {dataset[name].dims}; "
-                f"allowed is ({_NC_TSR}, {_NC_PITCH})"
+                f"rotor table {path}: variable {name} has dimensions {dims}; allowed is ({_NC_TSR}, {_NC_PITCH})"
             )
 
 
 def _text_decimals(values: np.ndarray, decimals: int) -> np.ndarray:
-    """float64(f"{x:.{decimals}f}") for each value: the decimal the authors' text held (MODEL.md §5)."""
-    text = [f"{value:.{decimals}f}" for value in np.asarray(values, dtype=np.float64).ravel().tolist()]
-    return np.array([float(entry) for entry in text], dtype=np.float64).reshape(np.shape(values))
+    """float64(f"{x:.{decimals}f}") for each value: the decimal the authors' text held (MODEL.md §5).
+
+    That decimal is N / 10^d with N the integer nearest x · 10^d, and parsing it gives the double
+    nearest N / 10^d, which IEEE division of the exact integer N by the exact 10^d also gives. So
+    N = rint(x · 10^d) and one division per value, except where the rounded product lies so near a
+    half-integer that its own rounding could have moved N: those values go through the text.
+    """
+    array = np.asarray(values, dtype=np.float64)
+    scaled = array * 10.0**decimals
+    nearest = np.rint(scaled)
+    result = nearest / 10.0**decimals
+    with np.errstate(invalid="ignore"):  # inf and nan go through the text below
+        doubtful = np.abs(np.abs(scaled - nearest) - 0.5) <= 4 * np.spacing(np.abs(scaled))
+    doubtful |= ~np.isfinite(scaled) | (np.abs(scaled) >= 2.0**52)
+    result[doubtful] = [_text_decimal(value, decimals) for value in array[doubtful].tolist()]
+    return result
+
+
+def _text_decimal(value: float, decimals: int) -> float:
+    """float(f"{value:.{decimals}f}"): the obvious, slow definition of :func:`_text_decimals`."""
+    return float(f"{value:.{decimals}f}")
 
 
 # --- lookups ----------------------------------------------------------------------------------
