@@ -1,10 +1,10 @@
 """A block job's cost beyond its kernel time (issue 12's per-block overhead), on one core.
 
-    .venv/bin/python benchmarks/bench_block.py                 # the default block: 1,000 trials
+    .venv/bin/python benchmarks/bench_block.py                 # the default block: 2,500 trials
     .venv/bin/python benchmarks/bench_block.py --trials 250 --chunk-size 250
 
 It times, one after the other on the same CPU, (1) the kernel alone integrating the block's
-trials in the job's batches of ``chunk_size`` (their wind and waves synthesized beforehand, not timed) and (2) the whole block job,
+trials in the job's batches (their wind and waves synthesized beforehand, not timed) and (2) the whole block job,
 ``fowt simulate-block`` in its own process exactly as the pipeline runs it (start-up, imports,
 rotor table, numba cache load, wind and wave synthesis, the kernel, writing the store). Both are
 CPU times (the child's ``rusage``; the kernel's ``process_time``), which other work on the
@@ -29,13 +29,20 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 
 
-def _spec(folder: Path, chunk_size: int | None) -> tuple[Path, Path, str]:
-    """simulation.json and the rotor table of the default study, written as the pipeline does."""
+def _study():
+    """The default study (config/config.yaml), validated."""
     import yaml
 
-    from fowt.pipeline.config import canonical_json, config_hash, default_config_path, validate_config
+    from fowt.pipeline.config import default_config_path, validate_config
 
-    study = validate_config(yaml.safe_load(default_config_path().read_text()), base_dir=REPO)
+    return validate_config(yaml.safe_load(default_config_path().read_text()), base_dir=REPO)
+
+
+def _spec(folder: Path, chunk_size: int | None) -> tuple[Path, Path, str]:
+    """simulation.json and the rotor table of the default study, written as the pipeline does."""
+    from fowt.pipeline.config import canonical_json, config_hash
+
+    study = _study()
     simulation = study.simulation_spec()
     simulation_hash = config_hash(simulation)
     spec = folder / "simulation.json"
@@ -43,9 +50,9 @@ def _spec(folder: Path, chunk_size: int | None) -> tuple[Path, Path, str]:
     return spec, study.rotor.file(), simulation_hash
 
 
-def kernel_cpu_s(n: int, chunk_size: int) -> float:
+def kernel_cpu_s(n: int, batch: int) -> float:
     """CPU seconds of the kernel alone for trials 0 … n − 1 of the default study (one thread), in
-    batches of ``chunk_size`` trials as the block job integrates them."""
+    batches of ``batch`` trials as the block job integrates them."""
     from fowt.inputs.environment import Environment
     from fowt.inputs.seeds import seed_table
     from fowt.model import integrate as integ
@@ -57,8 +64,8 @@ def kernel_cpu_s(n: int, chunk_size: int) -> float:
     warnings.simplefilter("ignore", integ.CoarseTableWarning)
     physics, table, run = presets.preset("paper"), default_rotor_table(), RunSettings()
     total = 0.0
-    for first in range(0, n, chunk_size):
-        seeds = seed_table(2024, range(first, min(n, first + chunk_size)))
+    for first in range(0, n, batch):
+        seeds = seed_table(2024, range(first, min(n, first + batch)))
         wind = trial_winds_mps(seeds["wind_seed"], Environment(), run)
         seas = trial_seas(seeds["wave_seed"], physics, Environment(), "seedsequence")
         if first == 0:  # the compiled kernel loaded before timing
@@ -90,13 +97,18 @@ def block_cpu_s(n: int, chunk_size: int | None) -> tuple[float, float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--trials", type=int, default=1000, help="trials in the block (default: the study's block_size)")
-    parser.add_argument("--chunk-size", type=int, default=250, help="trials per chunk (default: the study's)")
+    from fowt.pipeline.stages.simulation import integration_batch
+
+    study = _study()
+    parser.add_argument("--trials", type=int, default=study.block_size,
+                        help=f"trials in the block (default: the study's block_size, {study.block_size})")
+    parser.add_argument("--chunk-size", type=int, default=study.trials_per_chunk,
+                        help=f"trials per chunk (default: the study's, {study.trials_per_chunk})")
     args = parser.parse_args()
     os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # both on one CPU, the child too
     print(f"load average {os.getloadavg()[0]:.2f}; a block of {args.trials} trials in chunks of {args.chunk_size}")
     block, wall = block_cpu_s(args.trials, args.chunk_size)
-    kernel = kernel_cpu_s(args.trials, min(args.chunk_size, args.trials))
+    kernel = kernel_cpu_s(args.trials, min(integration_batch(args.chunk_size), args.trials))
     overhead = block - kernel
     print(json.dumps({"trials": args.trials, "chunk_size": args.chunk_size, "kernel_cpu_s": round(kernel, 2),
                       "block_cpu_s": round(block, 2), "block_wall_s": round(wall, 2)}))

@@ -184,15 +184,32 @@ def test_a_block_with_other_chunks_is_re_encoded(tmp_path):
     assert not os.path.samefile(second[0] / "pitch" / "c" / "0" / "0", out / "pitch" / "c" / "2" / "0")
 
 
-def test_batches_of_a_block_are_one_block_with_their_diverged_trials():
-    parts = [store.as_stored(fake_block(0, 2)), store.as_stored(fake_block(2, 5))]
-    parts[1].attrs["diverged_trials"] = [{"trial": 3, "reason": "r"}]
-    whole = store.concat_trials(parts)
-    assert whole["surge"].dtype == np.float32 and whole["wind_seed"].dtype == np.uint64
-    np.testing.assert_array_equal(whole["surge"].values, fake_block(0, 5)["surge"].values.astype(np.float32))
-    assert whole.attrs["diverged_trials"] == [{"trial": 3, "reason": "r"}]
-    clean = [store.as_stored(fake_block(0, 2)), store.as_stored(fake_block(2, 5))]
-    assert "diverged_trials" not in store.concat_trials(clean).attrs
+@pytest.mark.parametrize("batches", [[(0, 5)], [(0, 2), (2, 5)], [(0, 3), (3, 4), (4, 5)]])
+def test_batches_written_chunk_by_chunk_are_one_block_with_their_diverged_trials(tmp_path, batches):
+    path = tmp_path / "b.zarr"
+    with store.block_writer(path, {"config_hash": "h" * 16}, chunk_trials=2) as append:
+        for number, (start, stop) in enumerate(batches):
+            part = fake_block(start, stop)
+            if number == len(batches) - 1:
+                part.attrs["diverged_trials"] = [{"trial": stop - 1, "reason": "r"}]
+            append(part)
+            assert not path.exists()
+    block = xr.open_zarr(path)
+    assert block["surge"].dtype == np.float32 and block["wind_seed"].dtype == np.uint64
+    assert block["surge"].encoding["chunks"] == (2, N_TIME)
+    np.testing.assert_array_equal(block["surge"].values, fake_block(0, 5)["surge"].values.astype(np.float32))
+    np.testing.assert_array_equal(block["wave_seed"].values, fake_block(0, 5)["wave_seed"].values)
+    assert block.attrs["diverged_trials"] == [{"trial": 4, "reason": "r"}]
+    assert block.attrs["config_hash"] == "h" * 16 and store.verify_store(path) == []
+    assert store.build_ensemble([path], tmp_path / "ensemble.zarr").exists()
+
+
+def test_a_failed_block_writer_leaves_nothing_under_the_block_name(tmp_path):
+    path = tmp_path / "b.zarr"
+    with pytest.raises(RuntimeError), store.block_writer(path, chunk_trials=2) as append:
+        append(fake_block(0, 4))
+        raise RuntimeError("killed")
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_ensemble_removes_leftovers_of_killed_block_writers(tmp_path):

@@ -160,9 +160,10 @@ def trial_wave_field(wave_seed: int, physics: Physics, environment: Environment,
 
 def trial_winds_mps(wind_seeds: Sequence[int], environment: Environment, run: RunSettings) -> np.ndarray:
     """The hub wind of several trials, (n_trials, n_steps + 1), one row per wind seed."""
-    if not len(wind_seeds):
-        return np.empty((0, run.n_steps + 1))
-    return np.stack([trial_wind_mps(s, environment, run) for s in wind_seeds])
+    wind_mps = np.empty((len(wind_seeds), run.n_steps + 1))
+    for row, seed in enumerate(wind_seeds):
+        wind_mps[row] = trial_wind_mps(seed, environment, run)
+    return wind_mps
 
 
 def trial_seas(

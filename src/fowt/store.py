@@ -34,7 +34,7 @@ import json
 import os
 import shutil
 import warnings
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -308,24 +308,9 @@ def _json_attrs(attrs: Mapping[str, Any]) -> dict[str, Any]:
 
 def as_stored(ds: xr.Dataset) -> xr.Dataset:
     """``ds`` with its (trial, time) variables in the on-disk dtype (float32), as a block stores them:
-    a block job keeps its simulated chunks in it until it writes them."""
+    a block job holds its simulated batches in it until it writes them."""
     return ds.assign({name: var.astype(ON_DISK_DTYPE) for name, var in ds.data_vars.items()
                       if var.dims == (TRIAL_DIM, TIME_DIM) and np.issubdtype(var.dtype, np.floating)})
-
-
-def concat_trials(parts: Sequence[xr.Dataset]) -> xr.Dataset:
-    """Consecutive batches of trials of one simulation as one dataset; their diverged trials together."""
-    import xarray as xr
-
-    if len(parts) == 1:
-        return parts[0]
-    ds = xr.concat(parts, dim=TRIAL_DIM, data_vars="minimal", coords="minimal", compat="equals",
-                   combine_attrs="override")
-    ds.attrs.pop(DIVERGED_ATTR, None)
-    diverged = [entry for part in parts for entry in diverged_trials(part.attrs)]
-    if diverged:
-        ds.attrs[DIVERGED_ATTR] = diverged
-    return ds
 
 
 def prepare_block(ds: xr.Dataset, attrs: Mapping[str, Any] | None = None, chunk_trials: int | None = None,
@@ -358,10 +343,59 @@ def write_block(ds: xr.Dataset, path: str | os.PathLike, attrs: Mapping[str, Any
                 chunk_trials: int | None = None) -> Path:
     """Write one simulation block atomically: float32 trajectories in chunks of ``chunk_trials``
     trials (default: one chunk), consolidated."""
-    if TRIAL_DIM not in ds.dims or TIME_DIM not in ds.dims:
-        raise FowtInputError(f"block: dataset needs dims ({TRIAL_DIM}, {TIME_DIM}); it has {tuple(ds.dims)}")
-    prepared, encoding = prepare_block(ds, attrs, chunk_trials)
-    return write_atomically(prepared, path, encoding=encoding)
+    with block_writer(path, attrs, chunk_trials) as append:
+        append(ds)
+    return Path(path)
+
+
+@contextlib.contextmanager
+def block_writer(path: str | os.PathLike, attrs: Mapping[str, Any] | None = None,
+                 chunk_trials: int | None = None) -> Iterator[Callable[[xr.Dataset], None]]:
+    """Write a block batch by batch: yields ``append(ds)`` for consecutive batches of its trials.
+
+    Whole chunks of ``chunk_trials`` trials go to the temporary store as soon as the batches fill
+    them, so a job holds at most a batch and a chunk whatever its block's size (``None``: one chunk,
+    written at the end). The store gets the diverged trials of all batches, is consolidated,
+    checksummed and renamed onto ``path`` when the body ends, and is deleted if it fails.
+    """
+    import xarray as xr
+    import zarr
+
+    pending: list[xr.Dataset] = []
+    diverged: list[dict[str, Any]] = []
+
+    def flush(tmp: Path, n_trials: int) -> None:
+        whole = pending[0] if len(pending) == 1 else xr.concat(
+            pending, dim=TRIAL_DIM, data_vars="minimal", coords="minimal", compat="equals", combine_attrs="override")
+        pending[:] = [whole.isel({TRIAL_DIM: slice(n_trials, None)})] if n_trials < whole.sizes[TRIAL_DIM] else []
+        prepared, encoding = prepare_block(whole.isel({TRIAL_DIM: slice(0, n_trials)}), attrs, chunk_trials)
+        prepared.attrs = {**{k: v for k, v in prepared.attrs.items() if k != DIVERGED_ATTR}, WRITER_ATTR: WRITER}
+        with _quiet():
+            if tmp.exists():
+                prepared.to_zarr(tmp, append_dim=TRIAL_DIM, zarr_format=3, consolidated=False)
+            else:
+                prepared.to_zarr(tmp, mode="w-", zarr_format=3, consolidated=False, encoding=encoding)
+
+    with atomic_path(path) as tmp:
+        def append(ds: xr.Dataset) -> None:
+            if TRIAL_DIM not in ds.dims or TIME_DIM not in ds.dims:
+                raise FowtInputError(f"block: dataset needs dims ({TRIAL_DIM}, {TIME_DIM}); it has {tuple(ds.dims)}")
+            diverged.extend(diverged_trials(ds.attrs))
+            pending.append(as_stored(ds))
+            held = sum(part.sizes[TRIAL_DIM] for part in pending)
+            if chunk_trials and held >= chunk_trials:
+                flush(tmp, held - held % chunk_trials)
+
+        yield append
+        if pending:
+            flush(tmp, sum(part.sizes[TRIAL_DIM] for part in pending))
+        if not tmp.exists():
+            raise FowtInputError(f"block: {path} would hold no trials; give it at least one")
+        if diverged:
+            zarr.open_group(tmp, mode="r+", zarr_format=3).attrs[DIVERGED_ATTR] = diverged
+        with _quiet():
+            zarr.consolidate_metadata(tmp, zarr_format=3)
+        record_checksums(tmp)
 
 
 def write_dataset(ds: xr.Dataset, path: str | os.PathLike, attrs: Mapping[str, Any] | None = None) -> Path:

@@ -55,8 +55,8 @@ def test_default_config_is_the_full_study():
     assert study.physics.name == "paper" and study.physics == Physics()
     assert study.rotor.path is None and len(study.rotor.sha256) == 64
     assert study.n_trials % study.block_size == 0
-    # jobs of 1,000 trials (their start-up spread thin), stored and simulated 250 at a time
-    assert (study.block_size, study.trials_per_chunk) == (1000, 250)
+    # four jobs of 2,500 trials (two per core, their start-up spread thin), stored in chunks of 250
+    assert (study.block_size, study.trials_per_chunk) == (2500, 250)
 
 
 @pytest.mark.parametrize("block_size, chunk_size, per_chunk", [(4, None, 4), (4, 2, 2), (4, 4, 4), (2, 250, 2)])

@@ -404,7 +404,7 @@ def test_a_block_of_several_chunks_holds_the_same_trials(work):
         assert after[name].tobytes() == before[name].tobytes(), name
     ensemble = work / "results" / "ensemble.zarr"
     assert os.path.samefile(block / "pitch" / "c" / "1" / "0", ensemble / "pitch" / "c" / "1" / "0")
-    assert "chunk 2 of 2 done" in next((work / "logs" / "simulate_block").rglob("trials-0000000-0000004.log")).read_text()
+    assert "in chunks of 2, integrated 4 at a time" in next((work / "logs" / "simulate_block").rglob("trials-0000000-0000004.log")).read_text()
 
 
 def test_short_last_block_is_replaced_by_a_full_one(work):

@@ -10,10 +10,11 @@
 
 # Trials 0 .. n_trials-1, simulated in blocks of block_size (one job and one block store each),
 # stored in Zarr chunks of chunk_size trials (a divisor of block_size; null: one chunk per block).
-# A job simulates one chunk at a time, so chunk_size bounds its memory; large blocks spread the
-# job's start-up over more trials. Neither is hashed: trial i is the same whatever the layout.
+# A job writes each chunk as soon as it is simulated, so chunk_size, not block_size, bounds its
+# memory; large blocks spread the job's start-up over more trials (four blocks keep two cores busy
+# to the end). Neither is hashed: trial i is the same whatever the layout.
 n_trials: 10000
-block_size: 1000
+block_size: 2500
 chunk_size: 250
 # Root of the SeedSequence: trial i's wind and wave streams depend on (seed_root, i) alone.
 seed_root: 2024

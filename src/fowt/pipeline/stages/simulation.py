@@ -121,51 +121,49 @@ def simulate_block(
     simulation_hash = config_hash(simulation)
     _check_block_folder(output, simulation_hash)
     chunk = min(int(document.get("chunk_size") or stop - start), stop - start)
-    batches = [list(range(first, min(first + chunk, stop))) for first in range(start, stop, chunk)]
-    log(f"simulate: trials {start}..{stop - 1} ({stop - start}) in {len(batches)} chunk(s) of {chunk}, "
+    batch = min(integration_batch(chunk), stop - start)
+    log(f"simulate: trials {start}..{stop - 1} ({stop - start}) in chunks of {chunk}, integrated {batch} at a time, "
         f"simulation {simulation_hash}")
-    started = time.perf_counter()
-    parts = []
-    for number, batch in enumerate(batches, start=1):
-        part = simulate_trials(
-            batch,
-            int(simulation["seed_root"]),
-            physics=physics,
-            environment=environment,
-            run=run,
-            rotor_table=rotor,
-            wave_phases=simulation["wave_phases"],
-            threads=threads,
-            progress=not no_progress,
-            diverged=document.get("diverged_trials", "stop"),
-        )
-        parts.append(store.as_stored(part))
-        if len(batches) > 1:
-            log(f"simulate: chunk {number} of {len(batches)} done ({time.perf_counter() - started:.1f} s)")
-    ds = store.concat_trials(parts)
-    elapsed = time.perf_counter() - started
     attrs = {
         "config_hash": simulation_hash,
         "simulation_spec": canonical_json(simulation),
-        **_rotor_provenance(document, ds, rotor_table),
+        "rotor_table": document.get("rotor_table", rotor.source),
+        "rotor_table_sha256": simulation.get("rotor_table_sha256", ""),
+        "rotor_table_license": document.get("rotor_table_license", ""),
         **({"physics_requested": canonical_json(document["physics_requested"])} if document.get("physics_requested") else {}),
         "block_start": start,
         "block_stop": stop,
     }
-    store.write_block(ds, output, attrs=attrs, chunk_trials=chunk)
-    for entry in store.diverged_trials(ds.attrs):
-        log(f"simulate: excluded {entry['reason']}")
-    log(f"simulate: {stop - start} trials in {elapsed:.1f} s -> {output}")
+    started = time.perf_counter()
+    with store.block_writer(output, attrs, chunk) as append:
+        for first in range(start, stop, batch):
+            part = simulate_trials(
+                range(first, min(first + batch, stop)),
+                int(simulation["seed_root"]),
+                physics=physics,
+                environment=environment,
+                run=run,
+                rotor_table=rotor,
+                wave_phases=simulation["wave_phases"],
+                threads=threads,
+                progress=not no_progress,
+                diverged=document.get("diverged_trials", "stop"),
+            )
+            append(part)
+            for entry in store.diverged_trials(part.attrs):
+                log(f"simulate: excluded {entry['reason']}")
+            if stop - start > batch:
+                log(f"simulate: {min(first + batch, stop) - start} of {stop - start} trials done "
+                    f"({time.perf_counter() - started:.1f} s)")
+    log(f"simulate: {stop - start} trials in {time.perf_counter() - started:.1f} s -> {output}")
 
 
-def _rotor_provenance(document: dict[str, Any], ds: Any, rotor_table: str) -> dict[str, Any]:
-    """A block's rotor-table attributes: the label simulation.json gives (else the simulation's, else the path)."""
-    simulation = document.get("simulation", document)
-    return {
-        "rotor_table": document.get("rotor_table", ds.attrs.get("rotor_table", str(rotor_table))),
-        "rotor_table_sha256": simulation.get("rotor_table_sha256", ""),
-        "rotor_table_license": document.get("rotor_table_license", ""),
-    }
+def integration_batch(chunk_trials: int) -> int:
+    """Trials a block job integrates at once: ``chunk_trials`` rounded up to whole kernel calls,
+    so that only a block's last call has idle lanes (a chunk of 250 would leave 6 of 256 idle)."""
+    from fowt.model.integrate import TRAJECTORIES_PER_CALL
+
+    return -(-chunk_trials // TRAJECTORIES_PER_CALL) * TRAJECTORIES_PER_CALL
 
 
 def ensemble(*, blocks: list[str], output: str, seeds: str | None = None, manifest: str | None = None) -> None:
