@@ -399,6 +399,8 @@ def test_a_flipped_byte_in_a_block_is_named_everywhere_it_is_linked(tmp_path):
     assert "ensemble.zarr: chunk surge/c/1/0 is corrupted" in done.stdout  # the hard link shares the damage
     with pytest.raises(FowtInputError, match=r"surge/c/1/0 is corrupted.*simulation block trials-0000002-0000004\.zarr"):
         store.open_ensemble(tmp_path)
+    # the stages leave the check to the workflow's planning, which removes both stores (below)
+    assert store.open_ensemble(tmp_path, verify=False).sizes["trial"] == 5
     with pytest.raises(FowtInputError, match=r"ensemble: block .*trials-0000002-0000004\.zarr: chunk surge/c/0/0 is corrupted"):
         store.build_ensemble(paths, tmp_path / "again.zarr")
     removed = store.discard_corrupted([*paths, tmp_path / "ensemble.zarr"])

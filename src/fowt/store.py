@@ -728,19 +728,21 @@ def diverged_trials(attrs: Mapping[str, Any]) -> list[dict[str, Any]]:
     return json.loads(value) if isinstance(value, str) else list(value)
 
 
-def open_ensemble(results: str | os.PathLike, *, include_diverged: bool = False, **kwargs: Any) -> xr.Dataset:
+def open_ensemble(results: str | os.PathLike, *, include_diverged: bool = False, verify: bool = True,
+                  **kwargs: Any) -> xr.Dataset:
     """The ensemble of a results folder (or its URL): dims ``(trial, time)``.
 
     ``results`` is the folder (``results``), its URL (``http://host/results``) or the store
     itself (``…/ensemble.zarr``). Variables are loaded lazily; pass ``chunks={}`` for dask arrays
     chunked like the store (one chunk per simulation block), ``storage_options`` for fsspec.
     Trials that diverged (a study run with ``diverged_trials: exclude``) are left out unless
-    ``include_diverged``; ``attrs["excluded_trials"]`` is how many were.
-    A store that is not a fowt ensemble is a one-line :class:`FowtInputError`.
+    ``include_diverged``; ``attrs["excluded_trials"]`` is how many were. A local store is checked
+    against its checksums first unless ``verify`` is false (every chunk is read: 0.9 s at 10,000
+    trials). A store that is not a fowt ensemble is a one-line :class:`FowtInputError`.
     """
     location = product_location(results, ENSEMBLE_STORE)
     ds = open_store(location, **kwargs)
-    if not _is_url(location):
+    if verify and not _is_url(location):
         problems = verify_store(location)
         if problems:
             raise FowtInputError(

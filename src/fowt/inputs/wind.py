@@ -36,7 +36,6 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-import scipy.fft
 
 from fowt.errors import FowtInputError
 from fowt.inputs.environment import TURBULENCE_CLASSES, WIND_MODELS
@@ -206,7 +205,10 @@ def synthesize_components(
     if n_samples % 2 == 0:
         coefficients[:, -1] = math.sqrt(2.0) * amplitude[:, -1] * normals[:, 0, -1]
     # SciPy's pocketfft gives NumPy's bits (tests/inputs/test_wind.py checks it) and transforms a
-    # study's odd record length (n_steps + 1 = 40001 = 13 · 17 · 181) about 1.5 times as fast.
+    # study's odd record length (n_steps + 1 = 40001 = 13 · 17 · 181) about 1.5 times as fast;
+    # imported here, since importing it (0.2 s) would slow every command that only reads results.
+    import scipy.fft
+
     series = scipy.fft.irfft(coefficients, n=n_samples, axis=1)
     sigma = np.array([parameters[c][0] for c in COMPONENTS])
     series *= (sigma / series.std(axis=1))[:, np.newaxis]

@@ -15,6 +15,7 @@ from fowt.pipeline.stages.common import (
     load_rotor,
     log,
     note_figure,
+    open_ensemble,
     physics_attrs,
     provenance,
     rotor_attrs,
@@ -27,11 +28,10 @@ from fowt.pipeline.stages.common import (
 
 def bands(*, ensemble: str, percentiles: Sequence[float], output: str, figure: str | None = None) -> None:
     """The ``percentiles`` (%) across the ensemble's trials at every time: a store and its figure."""
-    from fowt import store
     from fowt.analysis.bands import compute_bands
     from fowt.figures.bands import plot_bands
 
-    trials = store.open_ensemble(ensemble)
+    trials = open_ensemble(ensemble)
     result = compute_bands(trials, list(percentiles))
     write_product(result, output, provenance("bands", {"percentiles": percentiles}, trials))
     if figure:
@@ -41,11 +41,10 @@ def bands(*, ensemble: str, percentiles: Sequence[float], output: str, figure: s
 
 def distributions(*, ensemble: str, bins: int, stride: int, output: str, figure: str | None = None) -> None:
     """Pooled-state PDFs (every ``stride``-th sample, ``bins`` bins) and per-trial extreme-value PDFs."""
-    from fowt import store
     from fowt.analysis.distributions import compute_distributions
     from fowt.figures.distributions import plot_distributions
 
-    trials = store.open_ensemble(ensemble)
+    trials = open_ensemble(ensemble)
     result = compute_distributions(trials, bins, stride)
     settings = {"bins": bins, "stride": stride}
     write_product(result, output, provenance("distributions", settings, trials))
@@ -103,7 +102,7 @@ def extremes(*, ensemble: str, spec_json: str, output: str, gev: str, cooccurren
     from fowt.analysis.extremes import summarize_extremes
 
     spec = json_arg("--spec-json", spec_json)
-    trials = store.open_ensemble(ensemble)
+    trials = open_ensemble(ensemble)
     started = time.perf_counter()
     summary = summarize_extremes(
         trials,
@@ -148,12 +147,11 @@ PDF_CF = {"percentile": {"long_name": "percentile of the response"}}
 def heave_pitch(*, ensemble: str, spec_json: str, output: str, swapped: str, pdfs: str, figure: str | None = None) -> None:
     """Pitch binned by heave (``output``), heave binned by pitch (``swapped``), and the PDFs of each
     at the other's extremes (``pdfs``), with their figure."""
-    from fowt import store
     from fowt.analysis.heave_pitch import binned_scatter, conditional_pdfs, pdfs_by_response
     from fowt.figures.events import plot_heave_pitch
 
     spec = json_arg("--spec-json", spec_json)
-    trials = store.open_ensemble(ensemble)
+    trials = open_ensemble(ensemble)
     bins, stride = int(setting(spec, "bins")), int(setting(spec, "stride"))
     pitch_by_heave = binned_scatter(trials, "heave", "pitch", bins=bins, stride=stride)
     heave_by_pitch = binned_scatter(trials, "pitch", "heave", bins=bins, stride=stride)

@@ -12,7 +12,16 @@ import dataclasses
 import time
 from typing import Any
 
-from fowt.pipeline.stages.common import json_arg, load_rotor, log, provenance, setting, with_cf, write_product
+from fowt.pipeline.stages.common import (
+    json_arg,
+    load_rotor,
+    log,
+    open_ensemble,
+    provenance,
+    setting,
+    with_cf,
+    write_product,
+)
 
 SAMPLES: tuple[str, ...] = ("original", "same_wind", "same_waves")
 ATTRIBUTION_CF: dict[str, dict[str, str]] = {
@@ -59,7 +68,7 @@ def attribution(*, ensemble: str, rotor_table: str, spec_json: str, output: str,
     spec = json_arg("--spec-json", spec_json)
     rule = attribution_rule(spec)
     count = int(setting(spec, "population_trials"))
-    trials = store.open_ensemble(ensemble)
+    trials = open_ensemble(ensemble)
     setup = SimulationSetup.from_attrs(trials.attrs, load_rotor(rotor_table, trials.attrs.get("rotor_table_sha256")))
     setup = dataclasses.replace(setup, diverged=spec.get("diverged_trials", "stop"))
     sample = population_sample(trials["trial"].values, count, setup.root_seed)

@@ -50,6 +50,15 @@ def log(message: str) -> None:
     print(f"[{time.strftime('%H:%M:%S')}] {message}", file=sys.stderr, flush=True)
 
 
+def open_ensemble(path: str) -> Any:
+    """The ensemble store at ``path``, as a stage reads it: not hashed again, since the workflow
+    checks the ensemble and every block (whose chunk files the ensemble links) against their
+    checksums when it plans a run, and builds the ensemble only from checked blocks."""
+    from fowt import store
+
+    return store.open_ensemble(path, verify=False)
+
+
 def json_arg(name: str, text: str) -> Any:
     """The JSON value of the command-line argument ``name``."""
     try:

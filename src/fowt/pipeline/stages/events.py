@@ -19,7 +19,17 @@ from pathlib import Path
 from typing import Any
 
 from fowt.errors import FowtInputError
-from fowt.pipeline.stages.common import json_arg, json_text, load_rotor, log, note_figure, provenance, setting, with_cf
+from fowt.pipeline.stages.common import (
+    json_arg,
+    json_text,
+    load_rotor,
+    log,
+    note_figure,
+    open_ensemble,
+    provenance,
+    setting,
+    with_cf,
+)
 
 EVENT_ID_COLUMN = "event_id"
 #: The ``status`` of a per-event spectra file whose event has no room for a calm window.
@@ -119,7 +129,7 @@ def events(*, ensemble: str, spec_json: str, output: str, criteria: str, levels:
     spec = json_arg("--spec-json", spec_json)
     rule = EventCriteria.from_mapping(spec.get("criteria"))
     top_k = int(setting(spec, "top_k"))
-    trials = store.open_ensemble(ensemble)
+    trials = open_ensemble(ensemble)
     started = time.perf_counter()
     normal = normal_levels(trials, rule)
     table = detect_events(trials, rule, top_k=top_k, levels=normal)
@@ -196,7 +206,7 @@ def event_figures(*, ensemble: str, bands: str, events: str, output_dir: str) ->
     from fowt.figures.events import plot_event
 
     table = read_events_frame(events)
-    trials = store.open_ensemble(ensemble)
+    trials = open_ensemble(ensemble)
     percentiles = store.open_store(bands).load()
     have = np.asarray(percentiles["percentile"].values, dtype=float)
     missing = [p for p in event_figure_percentiles() if not np.isclose(have, p, rtol=0, atol=1e-9).any()]
@@ -228,7 +238,7 @@ def event_spectra(*, ensemble: str, event_json: str, spec_json: str, output: str
 
     event = _event_from_json(event_json)
     spec = json_arg("--spec-json", spec_json)
-    trials = store.open_ensemble(ensemble)
+    trials = open_ensemble(ensemble)
     traj = _trial_of(trials, event)
     event = _with_stored_seeds(event, traj)
     attrs = {**provenance("spectra", spec, trials), **_event_attrs(event)}
@@ -293,7 +303,7 @@ def event_reruns(
     spec = json_arg("--spec-json", spec_json)
     rule = attribution_rule(spec)
     realizations = int(setting(spec, "realizations"))
-    trials = store.open_ensemble(ensemble)
+    trials = open_ensemble(ensemble)
     stored = _trial_of(trials, event)
     event = _with_stored_seeds(event, stored)
     setup = SimulationSetup.from_attrs(trials.attrs, load_rotor(rotor_table, trials.attrs.get("rotor_table_sha256")))

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from fowt.pipeline.stages.common import json_arg, log, provenance, setting, with_cf, write_product
+from fowt.pipeline.stages.common import json_arg, log, open_ensemble, provenance, setting, with_cf, write_product
 
 
 def loads(*, ensemble: str, spec_json: str, output: str, table: str) -> None:
@@ -12,7 +12,7 @@ def loads(*, ensemble: str, spec_json: str, output: str, table: str) -> None:
     from fowt.analysis.loads import summarize_loads
 
     spec = json_arg("--spec-json", spec_json)
-    trials = store.open_ensemble(ensemble)
+    trials = open_ensemble(ensemble)
     result, fits = summarize_loads(
         trials,
         list(setting(spec, "channels")),
