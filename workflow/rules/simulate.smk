@@ -1,4 +1,4 @@
-# simulate: blocks of trials, each written atomically (fowt.store.write_block).
+# simulate: blocks of trials, each written atomically, chunk by chunk (fowt.store.block_writer).
 #
 # Rerun policy: a block job has no params and reads its settings from two `ancient` inputs whose
 # paths are fixed by the simulation hash (simulation.json) and by the rotor table's content hash.
@@ -6,6 +6,8 @@
 # the rotor-table file re-copies it and rewrites simulation.json's label, but the blocks stay.
 # A block re-runs only when its output is missing (new hash, new trial range, or an interrupted
 # job: the block's path exists only once it is complete) or when this rule's command changes.
+
+from fowt.pipeline.stages.simulation import integration_batch
 
 
 rule rotor_table:
@@ -68,12 +70,13 @@ rule simulate_block:
         f"{BENCH}/simulate_block/{SIM_HASH}/trials-{{start}}-{{stop}}.tsv"
     threads: STUDY.threads
     resources:
-        # a batch of chunk_size trials in the kernel at a time, the block's float32 outputs kept
+        # one batch in the kernel at a time (its wind, raw and derived outputs in float64), and up to a
+        # chunk and a batch of float32 outputs waiting to be written, twice while they are joined
         mem_mb=lambda wildcards: 500
         + (
-            min(int(wildcards.stop) - int(wildcards.start), STUDY.trials_per_chunk)
+            (batch := min(int(wildcards.stop) - int(wildcards.start), integration_batch(STUDY.trials_per_chunk)))
             * (STUDY.run.n_steps * 24 + STUDY.run.n_outputs * 12 * 8 * 3)
-            + (int(wildcards.stop) - int(wildcards.start)) * STUDY.run.n_outputs * 12 * 4 * 2
+            + (STUDY.trials_per_chunk + batch) * STUDY.run.n_outputs * 12 * 4 * 2
         )
         // 1_000_000,
         runtime=lambda wildcards: 10 + (int(wildcards.stop) - int(wildcards.start)) * STUDY.run.n_steps // 20_000 // 60,
