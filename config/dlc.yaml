@@ -5,13 +5,13 @@
 # grid (median surge, surge and pitch return levels, heave-pitch r, tendon DEL); each point's own
 # results folder is results/u<speed>_<class>_<sea>/ (docs/studies.md). The reduced model holds the
 # generator torque at its rated value, so it is a model of operation above rated wind (11.4 m/s):
-# at 12 m/s a lull drives the rotor backwards, hence the grid's 14 m/s floor and the exclusion of
-# any trial that still diverges.
+# a lull towards rated stalls the rotor against that torque. At 14 m/s 120-185 of 200 trials did
+# (docs/studies.md), hence the grid's 16 m/s floor and the exclusion of any trial that still diverges.
 diverged_trials: exclude
 n_trials: 200
 block_size: 100
 grid:
-  mean_wind_mps: [14.0, 18.0, 24.0]
+  mean_wind_mps: [16.0, 20.0, 24.0]
   turbulence_class: [A, B]
   sea_states:
     moderate: {significant_wave_height_m: 2.5, peak_period_s: 9.0}
