@@ -341,8 +341,7 @@ def prepare_block(ds: xr.Dataset, attrs: Mapping[str, Any] | None = None, chunk_
 
 def write_block(ds: xr.Dataset, path: str | os.PathLike, attrs: Mapping[str, Any] | None = None,
                 chunk_trials: int | None = None) -> Path:
-    """Write one simulation block atomically: float32 trajectories in chunks of ``chunk_trials``
-    trials (default: one chunk), consolidated."""
+    """Write one simulation block atomically, all its trials at once (:func:`block_writer`)."""
     with block_writer(path, attrs, chunk_trials) as append:
         append(ds)
     return Path(path)
@@ -353,11 +352,10 @@ def block_writer(path: str | os.PathLike, attrs: Mapping[str, Any] | None = None
                  chunk_trials: int | None = None) -> Iterator[Callable[[xr.Dataset], None]]:
     """Write a block batch by batch: yields ``append(ds)`` for consecutive batches of its trials.
 
-    Whole chunks of ``chunk_trials`` trials go to the temporary store as soon as the batches fill
-    them, so a job holds at most a batch and a chunk whatever its block's size (``None``: one chunk,
-    written at the end). The store gets the diverged trials of all batches, is consolidated,
-    checksummed and renamed onto ``path`` when the body ends, and is deleted if it fails.
-    """
+    Whole chunks of ``chunk_trials`` trials (float32) go to the temporary store as soon as the
+    batches fill them, so a job holds at most a batch and a chunk whatever its block's size (``None``:
+    one chunk, written at the end). The store gets the diverged trials of all batches, is
+    consolidated, checksummed and renamed onto ``path`` when the body ends, deleted if it fails."""
     import xarray as xr
     import zarr
 

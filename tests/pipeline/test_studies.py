@@ -176,6 +176,27 @@ def test_a_grid_point_named_like_a_study_is_refused():
         cfg.study_configs(merged)
 
 
+def test_a_small_grid_runs_and_its_summary_has_a_row_per_point(tmp_path):
+    workdir = tmp_path / "run"
+    workdir.mkdir()
+    grid = override(tmp_path, "grid", {"grid": {"mean_wind_mps": [18, 24], "sea_states": {
+        "calm": {"significant_wave_height_m": 2.0, "peak_period_s": 8.0}}},
+        "comparison": {"findings": ["extremes", "loads"], "study_products": False, "n_boot": 20}})
+    run(workdir, extra_configs=(grid,), timeout=1200)
+    results = workdir / "results"
+    winds = {}
+    for point in ("u18_b_calm", "u24_b_calm"):
+        ensemble = store.open_ensemble(results / point)
+        assert ensemble.attrs["significant_wave_height_m"] == 2.0, point
+        winds[point] = float(ensemble.wind_speed.mean())
+        assert (results / point / "extremes.zarr").is_dir() and (results / point / "loads.zarr").is_dir(), point
+        assert not (results / point / "bands.zarr").exists(), point
+    assert 16 < winds["u18_b_calm"] < 20 < winds["u24_b_calm"]
+    rows = [line for line in (results / "comparison" / "headlines.md").read_text().splitlines() if line.startswith("| `")]
+    assert [row.split("`")[1] for row in rows] == ["u18_b_calm", "u24_b_calm"]
+    assert all(row.endswith(" N |") for row in rows), rows  # each point's tendon DEL
+
+
 def test_a_grid_plans_each_point_and_the_summary(tmp_path):
     grid = override(tmp_path, "grid", {"grid": {"mean_wind_mps": [12, 24], "sea_states": {
         "calm": {"significant_wave_height_m": 2.0, "peak_period_s": 8.0}}},

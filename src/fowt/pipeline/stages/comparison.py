@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from fowt.errors import FowtInputError
-from fowt.pipeline.stages.common import json_arg, log, setting
+from fowt.pipeline.stages.common import json_arg, log, note_figure, setting
 
 #: The products that fill a part of :class:`fowt.analysis.compare.StudyProducts` (each is named
 #: after its product); which ones a group of findings reads is fowt.pipeline.layout.COMPARISON_INPUTS.
@@ -108,7 +108,11 @@ def compare_studies(
         loads))
     plot_findings(result, figure)
     bands = {name: store.open_product(folder, "bands") for name, folder in folders.items() if _present(folder, "bands")}
-    plot_study_bands(bands, bands_figure)
+    if bands:
+        plot_study_bands(bands, bands_figure)
+    else:
+        note_figure(bands_figure, "No bands to overlay",
+                    "The comparison's findings leave out the bands (comparison.findings), so no study computed them.")
     verdicts = result["verdict"].value_counts().to_dict()
     log(f"comparison: {len(result)} findings against {baseline}: "
         + ", ".join(f"{count} {verdict}" for verdict, count in verdicts.items()) + f" -> {Path(table).parent}")
