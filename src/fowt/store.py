@@ -732,7 +732,7 @@ def open_ensemble(results: str | os.PathLike, *, include_diverged: bool = False,
 
     ``results`` is the folder (``results``), its URL (``http://host/results``) or the store
     itself (``…/ensemble.zarr``). Variables are loaded lazily; pass ``chunks={}`` for dask arrays
-    chunked like the store (one chunk per simulation block), ``storage_options`` for fsspec.
+    chunked like the store (``chunk_size`` trials per chunk), ``storage_options`` for fsspec.
     Trials that diverged (a study run with ``diverged_trials: exclude``) are left out unless
     ``include_diverged``; ``attrs["excluded_trials"]`` is how many were. A local store is checked
     against its checksums first unless ``verify`` is false (every chunk is read: 0.9 s at 10,000

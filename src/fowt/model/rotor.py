@@ -123,7 +123,7 @@ def read_rotor_grid(path: str | os.PathLike) -> tuple[np.ndarray, np.ndarray]:
 
         try:
             with netCDF4.Dataset(path) as dataset:
-                tsr, pitch_deg = (np.asarray(dataset.variables[name][:], dtype=np.float64) for name in (_NC_TSR, _NC_PITCH))
+                tsr, pitch_deg = (_netcdf_values(dataset.variables[name]) for name in (_NC_TSR, _NC_PITCH))
         except (OSError, KeyError, RuntimeError) as exc:
             raise FowtInputError(f"rotor table {path}: no readable {_NC_TSR} and {_NC_PITCH} grids ({_one_line(exc)})") from exc
         return _text_decimals(tsr, _TSR_DECIMALS), _text_decimals(pitch_deg, _PITCH_DECIMALS) + 0.0
@@ -310,7 +310,7 @@ def _netcdf_values(variable: Any) -> np.ndarray:
 
 
 def _require_netcdf_signature(path: Path) -> None:
-    # Checked up front because xarray's own "no backend matched" error is a paragraph of advice.
+    # Checked up front, so that a file of another kind is named as such rather than by HDF5's error.
     try:
         with path.open("rb") as stream:
             head = stream.read(len(_HDF5_SIGNATURE))
