@@ -3,12 +3,14 @@
 Layout of a results folder (see docs/pipeline.md for the whole map)::
 
     results/blocks/<simhash>/trials-0000000-0000250.zarr   one simulation block (trials 0..249)
-    results/ensemble.zarr                                   every trial, chunks of chunk_size trials
+    results/ensemble.zarr                                   every trial, chunked as the blocks
     results/bands.zarr, distributions.zarr, ...             analysis products
 
 Every store is Zarr v3 with consolidated metadata (so it opens over plain HTTP, where a folder
 cannot be listed), CF ``units``/``long_name`` on every variable, and float32 on disk for the
-trajectories (Blosc/zstd level 1, byte shuffle). A block's chunks are ``chunk_size`` trials × all times.
+trajectories (Blosc/zstd level 1, byte shuffle). A block's chunks are ``chunk_size`` trials ×
+``time_chunk`` output samples: whole trials for the per-trial reads, a range of times for the
+one pass over every trial (:mod:`fowt.analysis.ensemble_pass`).
 
 Writes are atomic: a store is written to ``<name>.tmp-<pid>`` beside its final path and renamed
 into place with :func:`os.replace` only once complete, so a reader (or a restarted pipeline)
@@ -314,9 +316,9 @@ def as_stored(ds: xr.Dataset) -> xr.Dataset:
 
 
 def prepare_block(ds: xr.Dataset, attrs: Mapping[str, Any] | None = None, chunk_trials: int | None = None,
-                  ) -> tuple[xr.Dataset, dict[str, Any]]:
+                  chunk_times: int | None = None) -> tuple[xr.Dataset, dict[str, Any]]:
     """The dataset to store for a block (seeds as coordinates, CF checked) and its Zarr encoding:
-    chunks of ``chunk_trials`` trials (default: the whole block) × all times."""
+    chunks of ``chunk_trials`` trials × ``chunk_times`` time samples (default: the whole block × all times)."""
     ds = ds.copy()
     seeds = [name for name in SEED_COORDS if name in ds.data_vars]
     if seeds:
@@ -333,26 +335,26 @@ def prepare_block(ds: xr.Dataset, attrs: Mapping[str, Any] | None = None, chunk_
         if var.dims == (TRIAL_DIM, TIME_DIM):
             encoding[name] = {
                 "dtype": ON_DISK_DTYPE,
-                "chunks": (max(1, min(n_trials, chunk_trials or n_trials)), max(1, n_time)),
+                "chunks": (max(1, min(n_trials, chunk_trials or n_trials)), max(1, min(n_time, chunk_times or n_time))),
                 "compressors": _compressors(),
             }
     return ds, encoding
 
 
 def write_block(ds: xr.Dataset, path: str | os.PathLike, attrs: Mapping[str, Any] | None = None,
-                chunk_trials: int | None = None) -> Path:
+                chunk_trials: int | None = None, chunk_times: int | None = None) -> Path:
     """Write one simulation block atomically, all its trials at once (:func:`block_writer`)."""
-    with block_writer(path, attrs, chunk_trials) as append:
+    with block_writer(path, attrs, chunk_trials, chunk_times) as append:
         append(ds)
     return Path(path)
 
 
 @contextlib.contextmanager
-def block_writer(path: str | os.PathLike, attrs: Mapping[str, Any] | None = None,
-                 chunk_trials: int | None = None) -> Iterator[Callable[[xr.Dataset], None]]:
+def block_writer(path: str | os.PathLike, attrs: Mapping[str, Any] | None = None, chunk_trials: int | None = None,
+                 chunk_times: int | None = None) -> Iterator[Callable[[xr.Dataset], None]]:
     """Write a block batch by batch: yields ``append(ds)`` for consecutive batches of its trials.
 
-    Whole chunks of ``chunk_trials`` trials (float32) go to the temporary store as soon as the
+    Whole chunks of ``chunk_trials`` trials (float32, ``chunk_times`` samples long) go to the temporary store as soon as the
     batches fill them, so a job holds at most a batch and a chunk whatever its block's size (``None``:
     one chunk, written at the end). The store gets the diverged trials of all batches, is
     consolidated, checksummed and renamed onto ``path`` when the body ends, deleted if it fails."""
@@ -366,7 +368,7 @@ def block_writer(path: str | os.PathLike, attrs: Mapping[str, Any] | None = None
         whole = pending[0] if len(pending) == 1 else xr.concat(
             pending, dim=TRIAL_DIM, data_vars="minimal", coords="minimal", compat="equals", combine_attrs="override")
         pending[:] = [whole.isel({TRIAL_DIM: slice(n_trials, None)})] if n_trials < whole.sizes[TRIAL_DIM] else []
-        prepared, encoding = prepare_block(whole.isel({TRIAL_DIM: slice(0, n_trials)}), attrs, chunk_trials)
+        prepared, encoding = prepare_block(whole.isel({TRIAL_DIM: slice(0, n_trials)}), attrs, chunk_trials, chunk_times)
         prepared.attrs = {**{k: v for k, v in prepared.attrs.items() if k != DIVERGED_ATTR}, WRITER_ATTR: WRITER}
         with _quiet():
             if tmp.exists():
@@ -452,15 +454,13 @@ def write_netcdf(ds: xr.Dataset, path: str | os.PathLike, attrs: Mapping[str, An
 # ----------------------------------------------------------------------------------------------
 
 
-def _link_or_copy(source: Path, target: Path) -> bool:
-    """Hard-link ``source`` to ``target`` (True), or copy it when links are not possible (False)."""
+def _link_or_copy(source: Path, target: Path) -> None:
+    """Hard-link ``source`` to ``target``, or copy it when links are not possible."""
     target.parent.mkdir(parents=True, exist_ok=True)
     try:
         os.link(source, target)
-        return True
     except OSError:
         shutil.copyfile(source, target)
-        return False
 
 
 def build_ensemble(
@@ -493,7 +493,7 @@ def build_ensemble(
     names = [str(n) for n, v in first.data_vars.items() if v.dims == (TRIAL_DIM, TIME_DIM)]
     time = first[TIME_DIM]
     block_size = int(first.sizes[TRIAL_DIM])
-    chunk = int(zarr.open_array(first_path / names[0], mode="r", zarr_format=3).chunks[0])
+    chunk, time_chunk = map(int, zarr.open_array(first_path / names[0], mode="r", zarr_format=3).chunks)
     trials_parts = []
     for index, (path, ds) in enumerate(opened):
         if [str(n) for n, v in ds.data_vars.items() if v.dims == (TRIAL_DIM, TIME_DIM)] != names:
@@ -546,6 +546,7 @@ def build_ensemble(
                 "n_trials": int(trials.size),
                 "block_size": block_size,
                 "chunk_size": chunk,
+                "time_chunk": time_chunk,
                 "n_blocks": len(opened),
                 "blocks": [path.name for path, _ in opened],
                 **(attrs or {}),
@@ -559,7 +560,6 @@ def build_ensemble(
 
     output = Path(output)
     n_time = int(time.size)
-    linked = copied = reencoded = 0
     with atomic_path(output) as tmp, _quiet():
         scaffold.to_zarr(tmp, mode="w-", zarr_format=3, consolidated=False)
         root = zarr.open_group(tmp, mode="r+", zarr_format=3)
@@ -568,7 +568,7 @@ def build_ensemble(
             target = root.create_array(
                 name,
                 shape=(int(trials.size), n_time),
-                chunks=(chunk, n_time),
+                chunks=(chunk, time_chunk),
                 dtype=template.dtype,
                 compressors=template.compressors,
                 filters=template.filters,
@@ -593,19 +593,13 @@ def build_ensemble(
                     high = min(n, low + chunk)
                     if high - low < chunk:  # a short last chunk: the ensemble's edge chunk is re-encoded
                         target[start + low : start + high, :] = source[low:high, :]
-                        reencoded += 1
                         continue
-                    chunk_file = path / name / source.metadata.encode_chunk_key((low // chunk, 0))
-                    if chunk_file.is_file():
-                        dest = tmp / name / target.metadata.encode_chunk_key(((start + low) // chunk, 0))
-                        if _link_or_copy(chunk_file, dest):
-                            linked += 1
-                        else:
-                            copied += 1
-                    # a missing chunk file is an all-fill chunk: nothing to store
+                    for column in range(-(-n_time // time_chunk)):
+                        chunk_file = path / name / source.metadata.encode_chunk_key((low // chunk, column))
+                        if chunk_file.is_file():  # a missing chunk file is an all-fill chunk: nothing to store
+                            _link_or_copy(chunk_file, tmp / name / target.metadata.encode_chunk_key(((start + low) // chunk, column)))
                 if not same_encoding:
                     target[start : start + n, :] = source[...]
-                    reencoded += 1
                 start += n
         zarr.consolidate_metadata(tmp, zarr_format=3)
         record_checksums(tmp)
@@ -617,12 +611,13 @@ def build_ensemble(
 
 
 def _chunk_block(ds_attrs: Mapping[str, Any], problem: str) -> str:
-    """The simulation block an ensemble chunk problem (``chunk <var>/c/<k>/0 ...``) comes from, if known."""
+    """The simulation block an ensemble chunk problem (``chunk <var>/c/<k>/<j> ...``) comes from, if known."""
     parts = problem.split()[1].split("/") if problem.startswith("chunk ") else []
     blocks = ds_attrs.get("blocks") or []
-    if len(parts) >= 3 and parts[1] == "c" and parts[2].isdigit() and int(parts[2]) < len(blocks):
-        return f" (simulation block {blocks[int(parts[2])]})"
-    return ""
+    if len(parts) < 3 or parts[1] != "c" or not parts[2].isdigit():
+        return ""
+    index = int(parts[2]) * int(ds_attrs.get("chunk_size") or 1) // int(ds_attrs.get("block_size") or 1)
+    return f" (simulation block {blocks[index]})" if index < len(blocks) else ""
 
 
 def discard_corrupted(stores: Sequence[str | os.PathLike]) -> list[str]:

@@ -52,15 +52,13 @@ VARIABLES = (
 )
 ALL_RULES = {
     "rotor_table", "seeds", "simulation_spec", "simulate_block", "ensemble",
-    "bands", "distributions", "steady", "kd_sweep", "catalog",
-    "extremes", "heave_pitch", "loads", "events", "event_figures", "event_spectra", "spectra", "event_reruns", "reruns",
+    "reductions", "steady", "kd_sweep", "catalog", "loads", "events", "event_figures", "event_spectra", "spectra", "event_reruns", "reruns",
     "attribution",
 }
 #: The jobs reading the ensemble, before the events checkpoint has run (the per-event jobs are
 #: planned only once the events table exists).
 ENSEMBLE_ANALYSES = Counter(
-    bands=1, distributions=1, extremes=1, heave_pitch=1, loads=1, events=1, event_figures=1, spectra=1, reruns=1,
-    attribution=1,
+    reductions=1, loads=1, events=1, event_figures=1, spectra=1, reruns=1, attribution=1,
 )
 
 
@@ -323,9 +321,9 @@ def test_end_to_end(base):
     per_event = sum(row["category"] in resolved.spectra.categories for row in events) + sum(
         row["category"] in resolved.reruns.categories for row in events
     )
-    # 9 stages + the blocks + extremes, heave_pitch, loads, events, event_figures, spectra, reruns, attribution
-    # + per event
-    assert len(list((base / "logs" / "benchmarks").rglob("*.tsv"))) == 9 + n_trials // block_size + 8 + per_event
+    # rotor_table, seeds, simulation_spec, ensemble, reductions, steady, kd_sweep, catalog + the blocks
+    # + loads, events, event_figures, spectra, reruns, attribution + per event
+    assert len(list((base / "logs" / "benchmarks").rglob("*.tsv"))) == 8 + n_trials // block_size + 6 + per_event
     assert planned_jobs(base) == Counter()
     assert not list((results / "blocks").rglob("*.tmp-*"))
 
@@ -354,10 +352,11 @@ def test_dev_runs_rules_from_a_bare_shell(tmp_path):
 
 def test_analysis_change_reruns_only_that_analysis(work, tmp_path):
     percentiles = override(tmp_path, "percentiles", {"analysis": {"bands": {"percentiles": [5.0, 50.0, 95.0]}}})
-    # (the event figures draw the bands)
-    assert planned_jobs(work, extra_configs=(percentiles,)) == Counter(bands=1, event_figures=1, catalog=1, all=1)
+    # (one pass over the ensemble makes the bands, distributions, extremes and heave-pitch; the
+    # event figures draw the bands)
+    assert planned_jobs(work, extra_configs=(percentiles,)) == Counter(reductions=1, event_figures=1, catalog=1, all=1)
     bins = override(tmp_path, "bins", {"analysis": {"distributions": {"bins": 7, "stride": 4}}})
-    assert planned_jobs(work, extra_configs=(bins,)) == Counter(distributions=1, catalog=1, all=1)
+    assert planned_jobs(work, extra_configs=(bins,)) == Counter(reductions=1, event_figures=1, catalog=1, all=1)
     window = override(tmp_path, "window", {"analysis": {"steady": {"duration_s": 60.0, "window_s": 20.0}}})
     assert planned_jobs(work, extra_configs=(window,)) == Counter(steady=1, catalog=1, all=1)
     sweep = override(tmp_path, "sweep", {"analysis": {"kd_sweep": {"kd_count": 2}}})
@@ -396,14 +395,15 @@ def test_more_trials_simulate_only_the_new_blocks(work):
 
 def test_a_block_of_several_chunks_holds_the_same_trials(work):
     before = ensemble_arrays(work)
-    run(work, "--config", "block_size=4", "chunk_size=2")
+    run(work, "--config", "block_size=4", "chunk_size=2", "time_chunk=40")
     (block,) = [p for p in blocks(work) if p.name == "trials-0000000-0000004.zarr"]
-    assert xr.open_zarr(block)["surge"].encoding["chunks"][0] == 2
+    assert xr.open_zarr(block)["surge"].encoding["chunks"] == (2, 40)
     after = ensemble_arrays(work)
     for name in before:
         assert after[name].tobytes() == before[name].tobytes(), name
     ensemble = work / "results" / "ensemble.zarr"
-    assert os.path.samefile(block / "pitch" / "c" / "1" / "0", ensemble / "pitch" / "c" / "1" / "0")
+    for column in range(3):  # 101 samples in chunks of 40: every chunk file of the block is the ensemble's
+        assert os.path.samefile(block / "pitch" / "c" / "1" / f"{column}", ensemble / "pitch" / "c" / "1" / f"{column}")
     assert "in chunks of 2, integrated 4 at a time" in next((work / "logs" / "simulate_block").rglob("trials-0000000-0000004.log")).read_text()
 
 

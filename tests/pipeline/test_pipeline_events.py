@@ -11,7 +11,9 @@ change something work on a copy.
 - the dashboard's reader (fowt.dashboard) finds each event's spectra and re-runs;
 - a changed detection threshold re-plans the detection and the per-event stages, never a
   simulation or the ensemble; an event it leaves unchanged keeps its spectra and re-runs;
-- re-run, spectra, extremes and heave-pitch settings re-run only their own stages;
+- re-run and spectra settings re-run only their own stages; extremes and heave-pitch settings the
+  reductions (one pass for the bands, distributions, extremes and heave-pitch), whose products
+  are those of the four stages run alone;
 - ``snakemake --report`` writes one HTML file;
 - bad values of the new config sections stop Snakemake with one line naming the field.
 """
@@ -334,6 +336,28 @@ def test_extremes_and_heave_pitch(base):
     assert (results / "figures" / "heave_pitch.png").stat().st_size > 0
 
 
+def test_the_reductions_one_pass_makes_what_the_four_stages_make_alone(base, tmp_path):
+    from fowt.pipeline.config import canonical_json
+    from fowt.pipeline.stages import analyses
+
+    results, study = base / "results", ci_study()
+    analyses.bands(ensemble=str(results), percentiles=study.bands.percentiles, output=str(tmp_path / "bands.zarr"))
+    analyses.distributions(ensemble=str(results), bins=study.distributions.bins, stride=study.distributions.stride,
+                           output=str(tmp_path / "distributions.zarr"))
+    analyses.extremes(ensemble=str(results), spec_json=canonical_json(study.extremes_spec()),
+                      output=str(tmp_path / "extremes.zarr"), gev=str(tmp_path / "gev.csv"),
+                      cooccurrence=str(tmp_path / "cooccurrence.csv"), figures_dir=str(tmp_path / "gev"))
+    analyses.heave_pitch(ensemble=str(results), spec_json=canonical_json(study.heave_pitch_spec()),
+                         output=str(tmp_path / "heave_pitch.zarr"), swapped=str(tmp_path / "pitch_heave.zarr"),
+                         pdfs=str(tmp_path / "heave_pitch_pdfs.zarr"))
+    for name in ("bands", "distributions", "extremes", "heave_pitch", "pitch_heave", "heave_pitch_pdfs"):
+        xr.testing.assert_identical(store.open_store(tmp_path / f"{name}.zarr").load().drop_attrs(deep=False),
+                                    store.open_product(results, name).load().drop_attrs(deep=False))
+    for table in ("gev.csv", "cooccurrence.csv"):
+        assert (tmp_path / table).read_text() == (results / "extremes" / table).read_text()
+    assert "reductions: one pass over 4 trials" in (base / "logs" / "reductions.log").read_text()
+
+
 def test_catalog_lists_the_new_products_and_their_files(base):
     results = base / "results"
     catalog = json.loads((results / "catalog" / "catalog.json").read_text())
@@ -445,12 +469,13 @@ def test_per_event_settings_rerun_only_the_per_event_stage(work, tmp_path, chang
 
 @pytest.mark.parametrize(
     "change, stage",
-    [({"extremes": {"n_boot": 5}}, "extremes"), ({"heave_pitch": {"bins": 7}}, "heave_pitch")],
+    [({"extremes": {"n_boot": 5}}, "reductions"), ({"heave_pitch": {"bins": 7}}, "reductions")],
     ids=["extremes", "heave_pitch"],
 )
-def test_extremes_and_heave_pitch_settings_rerun_only_their_stage(work, tmp_path, change, stage):
+def test_extremes_and_heave_pitch_settings_rerun_only_the_reductions(work, tmp_path, change, stage):
     jobs = planned_jobs(work, extra_configs=(override(tmp_path, "change", {"analysis": change}),))
-    assert jobs == Counter({stage: 1, "catalog": 1, "all": 1})
+    # (the bands are written again, so the event figures drawing them are made again)
+    assert jobs == Counter({stage: 1, "event_figures": 1, "catalog": 1, "all": 1})
 
 
 def test_no_selected_categories_gives_empty_stores(work, tmp_path):

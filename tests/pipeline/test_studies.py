@@ -190,7 +190,7 @@ def test_a_small_grid_runs_and_its_summary_has_a_row_per_point(tmp_path):
         assert ensemble.attrs["significant_wave_height_m"] == 2.0, point
         winds[point] = float(ensemble.wind_speed.mean())
         assert (results / point / "extremes.zarr").is_dir() and (results / point / "loads.zarr").is_dir(), point
-        assert not (results / point / "bands.zarr").exists(), point
+        assert not (results / point / "events.csv").exists(), point
     assert 16 < winds["u18_b_calm"] < 20 < winds["u24_b_calm"]
     rows = [line for line in (results / "comparison" / "headlines.md").read_text().splitlines() if line.startswith("| `")]
     assert [row.split("`")[1] for row in rows] == ["u18_b_calm", "u24_b_calm"]
@@ -203,6 +203,6 @@ def test_a_grid_plans_each_point_and_the_summary(tmp_path):
         "comparison": {"findings": ["extremes", "loads"], "study_products": False}})
     jobs = planned_jobs(tmp_path, extra_configs=(grid,))
     for point in ("u12_b_calm", "u24_b_calm"):
-        assert jobs[f"{point}_simulate_block"] == 2 and jobs[f"{point}_extremes"] == 1 and jobs[f"{point}_loads"] == 1
-        assert f"{point}_bands" not in jobs and f"{point}_catalog" not in jobs
+        assert jobs[f"{point}_simulate_block"] == 2 and jobs[f"{point}_reductions"] == 1 and jobs[f"{point}_loads"] == 1
+        assert f"{point}_events" not in jobs and f"{point}_catalog" not in jobs
     assert jobs["comparison"] == 1 and jobs["studies_catalog"] == 1

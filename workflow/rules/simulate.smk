@@ -44,6 +44,7 @@ rule simulation_spec:
                 # most its own size (not hashed: values do not depend on it; not resolved against
                 # block_size, so that a block_size change does not rewrite this file)
                 "chunk_size": STUDY.chunk_size,
+                "time_chunk": STUDY.time_chunk,
                 # settings the rotor table overrules, as requested (beside the integrated ones in "simulation")
                 **({"physics_requested": STUDY.physics_adjustments()} if STUDY.physics_adjustments() else {}),
             }

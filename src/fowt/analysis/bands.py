@@ -22,55 +22,26 @@ variable               dims                   meaning
 - Values are float64 whatever the ensemble's dtype. Missing values (NaN, e.g. a diverged trial)
   are ignored per time sample; the count is in the variable's ``n_missing`` attr.
 
-The computation streams over blocks of time samples: each block holds *all* trials of a range of
-times (percentiles at a time need every trial), at most ``max_block_bytes`` of float64. The
-block length is aligned with the store's time chunks when it can be. Blocks only change where a
+The numbers come from the one pass over the ensemble (:func:`fowt.analysis.ensemble_pass.summarize_ensemble`),
+which reads every trial of a range of times at once; pass ``summary`` to reuse a pass made for
+several reductions (:func:`bands_needs` says what this one needs). Blocks only change where a
 computation starts and ends, never its values, so the result is the same for any block size.
-The default budget (256 MiB) takes a whole 10 000 × 3001 variable in one block; peak memory is
-about three times the block (the float64 block, NumPy's partition copy, the read buffers).
 """
 
 from __future__ import annotations
 
-import warnings
 from typing import Any, Sequence
 
 import numpy as np
 import xarray as xr
 
-from fowt.analysis.blocks import (
-    DEFAULT_BLOCK_BYTES,
-    TIME_DIM,
-    TRIAL_DIM,
-    block_length,
-    chunk_hint,
-    ensemble_variables,
-    iter_blocks,
-    read_block,
-    time_variable,
-)
+from fowt.analysis.blocks import DEFAULT_BLOCK_BYTES, TIME_DIM, TRIAL_DIM, ensemble_variables, time_variable
+from fowt.analysis.ensemble_pass import EnsembleSummary, Needs, summarize_ensemble
 from fowt.errors import FowtInputError
 from fowt.variables import ordered_variables
 
 DEFAULT_PERCENTILES: tuple[float, ...] = (1.0, 5.0, 12.5, 37.5, 50.0, 62.5, 87.5, 95.0, 99.0)
 LAYOUT = "v(percentile, time) percentiles across trials; v_min(time), v_max(time) envelopes"
-
-
-# ----------------------------------------------------------------------------------------------
-# Helpers shared with fowt.analysis.distributions: which variables, and how to walk an ensemble in blocks
-# ----------------------------------------------------------------------------------------------
-
-
-
-
-
-
-
-
-
-
-
-
 
 
 def _check_percentiles(percentiles: Sequence[float]) -> np.ndarray:
@@ -86,22 +57,6 @@ def _check_percentiles(percentiles: Sequence[float]) -> np.ndarray:
     return q
 
 
-def _block_statistics(block: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """Percentiles (len(q), n), min (n) and max (n) over axis 0, and the count of NaNs."""
-    missing = np.isnan(block)
-    n_missing = int(missing.sum())
-    if n_missing == 0:
-        return np.percentile(block, q, axis=0), block.min(axis=0), block.max(axis=0), 0
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns give NaN, as they should
-        return (
-            np.nanpercentile(block, q, axis=0),
-            np.nanmin(block, axis=0),
-            np.nanmax(block, axis=0),
-            n_missing,
-        )
-
-
 def _envelope_attrs(attrs: dict[str, Any], name: str, which: str) -> dict[str, Any]:
     out = dict(attrs)
     base = attrs.get("long_name") or name.replace("_", " ")
@@ -111,44 +66,46 @@ def _envelope_attrs(attrs: dict[str, Any], name: str, which: str) -> dict[str, A
     return out
 
 
+def bands_needs(ensemble: xr.Dataset, percentiles: Sequence[float] = DEFAULT_PERCENTILES,
+                variables: Sequence[str] | None = None) -> Needs:
+    """What :func:`compute_bands` needs from the pass over ``ensemble``."""
+    return Needs(band_variables=tuple(ensemble_variables(ensemble, variables)),
+                 percentiles=tuple(_check_percentiles(percentiles).tolist()))
+
+
 def compute_bands(
     ensemble: xr.Dataset,
     percentiles: Sequence[float] = DEFAULT_PERCENTILES,
     *,
     variables: Sequence[str] | None = None,
     max_block_bytes: int = DEFAULT_BLOCK_BYTES,
+    summary: EnsembleSummary | None = None,
 ) -> xr.Dataset:
     """Per-time percentiles and min/max across trials of every (trial, time) variable.
 
-    ``ensemble`` may be in memory, dask-backed or lazily opened from Zarr; it is read in blocks
-    of time samples (all trials each) of at most ``max_block_bytes`` float64. ``variables``
-    restricts the reduction to some variables. The layout of the result is described in the
-    module docstring.
+    ``ensemble`` may be in memory, dask-backed or lazily opened from Zarr; ``summary`` is a pass over
+    it made with (at least) :func:`bands_needs`, else one is made here, in blocks of at most
+    ``max_block_bytes``. ``variables`` restricts the reduction to some variables. The layout of
+    the result is described in the module docstring.
     """
     q = _check_percentiles(percentiles)
     names = ensemble_variables(ensemble, variables)
     n_trials = int(ensemble.sizes[TRIAL_DIM])
-    n_time = int(ensemble.sizes[TIME_DIM])
+    if summary is None:
+        summary = summarize_ensemble(ensemble, bands_needs(ensemble, q, names), max_block_bytes=max_block_bytes)
 
     out: dict[str, xr.DataArray] = {}
     for name in names:
         da = ensemble[name]
-        values = np.empty((q.size, n_time))
-        lowest = np.empty(n_time)
-        highest = np.empty(n_time)
-        n_missing = 0
-        length = block_length(n_time, n_trials, max_block_bytes, chunk_hint(da, TIME_DIM))
-        for sl in iter_blocks(n_time, length):
-            block = read_block(da, time=sl)
-            values[:, sl], lowest[sl], highest[sl], missing = _block_statistics(block, q)
-            n_missing += missing
-            del block
+        stats = summary.band(name, q)
         attrs = dict(da.attrs)
-        attrs.update(cell_methods="trial: percentile", source_variable=name, n_missing=n_missing)
-        out[name] = xr.DataArray(values, dims=("percentile", TIME_DIM), attrs=attrs)
+        attrs.update(cell_methods="trial: percentile", source_variable=name, n_missing=stats.n_missing)
+        out[name] = xr.DataArray(stats.percentiles, dims=("percentile", TIME_DIM), attrs=attrs)
         envelope_attrs = {k: v for k, v in attrs.items() if k != "cell_methods"}
-        out[f"{name}_min"] = xr.DataArray(lowest, dims=(TIME_DIM,), attrs=_envelope_attrs(envelope_attrs, name, "minimum"))
-        out[f"{name}_max"] = xr.DataArray(highest, dims=(TIME_DIM,), attrs=_envelope_attrs(envelope_attrs, name, "maximum"))
+        out[f"{name}_min"] = xr.DataArray(stats.minimum, dims=(TIME_DIM,),
+                                          attrs=_envelope_attrs(envelope_attrs, name, "minimum"))
+        out[f"{name}_max"] = xr.DataArray(stats.maximum, dims=(TIME_DIM,),
+                                          attrs=_envelope_attrs(envelope_attrs, name, "maximum"))
 
     coords = {
         TIME_DIM: time_variable(ensemble),
@@ -166,28 +123,17 @@ def compute_bands(
     return xr.Dataset(out, coords=coords, attrs=attrs)
 
 
-# ----------------------------------------------------------------------------------------------
-# Figure
-# ----------------------------------------------------------------------------------------------
-
-
 def band_variables(bands: xr.Dataset) -> list[str]:
     """The ensemble variables summarised in ``bands`` (those with a ``percentile`` dim)."""
     names = [str(n) for n, da in bands.data_vars.items() if "percentile" in da.dims and TIME_DIM in da.dims]
     return ordered_variables(names)
 
 
-
-
-
-
-
-
 __all__ = [
     "DEFAULT_PERCENTILES",
     "LAYOUT",
     "band_variables",
+    "bands_needs",
     "compute_bands",
     "ensemble_variables",
-    
 ]

@@ -16,15 +16,8 @@ from fowt.errors import FowtInputError
 from fowt.variables import ordered_variables
 
 DEFAULT_BLOCK_BYTES: int = 256 * 2**20
-
-
-
 TRIAL_DIM = "trial"
-
-
-
 TIME_DIM = "time"
-
 
 
 def ensemble_variables(ensemble: xr.Dataset, variables: Sequence[str] | None = None) -> list[str]:
@@ -58,7 +51,6 @@ def ensemble_variables(ensemble: xr.Dataset, variables: Sequence[str] | None = N
     return names
 
 
-
 def chunk_hint(da: xr.DataArray, dim: str) -> int | None:
     """The storage chunk length of ``da`` along ``dim`` (dask chunks or the on-disk encoding)."""
     if da.chunks is not None:
@@ -74,20 +66,18 @@ def chunk_hint(da: xr.DataArray, dim: str) -> int | None:
     return None
 
 
-
-def block_length(n_along: int, n_across: int, max_block_bytes: int, hint: int | None = None) -> int:
-    """How many samples along a dim fit in a float64 block of ``n_across`` × length bytes.
+def block_length(n_along: int, n_across: int, max_block_bytes: int, hint: int | None = None, *, itemsize: int = 8) -> int:
+    """How many samples along a dim fit in a block of ``n_across`` × length values of ``itemsize`` bytes.
 
     The length is rounded down to a multiple of the storage chunk ``hint`` when at least one
     chunk fits, and is at least 1.
     """
     if isinstance(max_block_bytes, bool) or not isinstance(max_block_bytes, (int, np.integer)) or max_block_bytes < 1:
         raise FowtInputError(f"max_block_bytes: {max_block_bytes!r} is not allowed; use a positive integer")
-    length = max(1, int(max_block_bytes) // (8 * max(1, n_across)))
+    length = max(1, int(max_block_bytes) // (itemsize * max(1, n_across)))
     if hint and hint < length:
         length = (length // hint) * hint
     return min(length, n_along)
-
 
 
 def iter_blocks(n: int, length: int) -> Iterator[slice]:
@@ -96,12 +86,10 @@ def iter_blocks(n: int, length: int) -> Iterator[slice]:
         yield slice(start, min(n, start + length))
 
 
-
-def read_block(da: xr.DataArray, **indexers: slice) -> np.ndarray:
-    """The float64 values of ``da[indexers]``, dims ordered (trial, time); loads only that block."""
+def read_block(da: xr.DataArray, dtype: type = np.float64, **indexers: slice) -> np.ndarray:
+    """The values of ``da[indexers]`` as ``dtype``, dims ordered (trial, time); loads only that block."""
     block = da.transpose(TRIAL_DIM, TIME_DIM).isel(indexers)
-    return np.asarray(block.values, dtype=np.float64)
-
+    return np.asarray(block.values, dtype=dtype)
 
 
 def time_variable(ensemble: xr.Dataset) -> xr.Variable:

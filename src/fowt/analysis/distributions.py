@@ -35,30 +35,22 @@ time axis is uniform) and ``layout``. NaNs (a diverged trial) are left out of ev
 per-trial extremes skip them like ``Dataset.max("time")`` does. A PDF of fewer than two distinct
 values has no KDE (NaN).
 
-The ensemble is read in blocks of whole trials (all times) of at most ``max_block_bytes`` of
-float64, aligned with the store's trial chunks, so a lazily opened 10 000-trial store never has
-to fit in memory; the pooled states kept per variable are 1/stride of it.
+The numbers come from the one pass over the ensemble (:mod:`fowt.analysis.ensemble_pass`, in
+blocks of at most ``max_block_bytes``), so a lazily opened 10 000-trial store never has to fit in
+memory; the pooled states kept per variable are 1/stride of it. Pass ``summary`` to reuse a pass
+made for several reductions (:func:`distributions_needs` says what this one needs).
 """
 
 from __future__ import annotations
 
-import warnings
 from typing import Any, Sequence
 
 import numpy as np
 import xarray as xr
 from scipy import stats
 
-from fowt.analysis.blocks import (
-    DEFAULT_BLOCK_BYTES,
-    TIME_DIM,
-    TRIAL_DIM,
-    block_length,
-    chunk_hint,
-    ensemble_variables,
-    iter_blocks,
-    read_block,
-)
+from fowt.analysis.blocks import DEFAULT_BLOCK_BYTES, TIME_DIM, TRIAL_DIM, ensemble_variables
+from fowt.analysis.ensemble_pass import EnsembleSummary, Needs, summarize_ensemble
 from fowt.analysis.kde import gaussian_kde_on_grid
 from fowt.errors import FowtInputError
 from fowt.variables import inverse_units, ordered_variables
@@ -119,6 +111,13 @@ def _sample_spacing_s(ensemble: xr.Dataset, stride: int) -> float | None:
     return float(step[0] * stride)
 
 
+def distributions_needs(ensemble: xr.Dataset, stride: int = 20, variables: Sequence[str] | None = None) -> Needs:
+    """What :func:`compute_distributions` needs from the pass over ``ensemble``."""
+    names = tuple(ensemble_variables(ensemble, variables))
+    stride = _positive_int("stride", stride, 1)
+    return Needs(extreme_variables=names, pooled=tuple((name, stride) for name in names))
+
+
 def compute_distributions(
     ensemble: xr.Dataset,
     bins: int = 100,
@@ -127,6 +126,7 @@ def compute_distributions(
     kde_points: int = 256,
     variables: Sequence[str] | None = None,
     max_block_bytes: int = DEFAULT_BLOCK_BYTES,
+    summary: EnsembleSummary | None = None,
 ) -> xr.Dataset:
     """Pooled-state and per-trial max/min PDFs (histogram + KDE) of every (trial, time) variable.
 
@@ -139,28 +139,16 @@ def compute_distributions(
     names = ensemble_variables(ensemble, variables)
     n_trials = int(ensemble.sizes[TRIAL_DIM])
     n_time = int(ensemble.sizes[TIME_DIM])
+    if summary is None:
+        summary = summarize_ensemble(ensemble, distributions_needs(ensemble, stride, names),
+                                     max_block_bytes=max_block_bytes)
 
     out: dict[str, xr.DataArray] = {}
     for name in names:
         da = ensemble[name]
-        trial_max = np.empty(n_trials)
-        trial_min = np.empty(n_trials)
-        pooled: list[np.ndarray] = []
-        length = block_length(n_trials, n_time, max_block_bytes, chunk_hint(da, TRIAL_DIM))
-        for sl in iter_blocks(n_trials, length):
-            block = read_block(da, trial=sl)
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN trial -> NaN extreme
-                trial_max[sl] = np.nanmax(block, axis=1)
-                trial_min[sl] = np.nanmin(block, axis=1)
-            pooled.append(block[:, ::stride].ravel())
-            del block
-        samples = {
-            "state": np.concatenate(pooled),
-            "max": trial_max,
-            "min": trial_min,
-        }
-        del pooled
+        trial_max = summary.extremes[(name, "max")].value
+        trial_min = summary.extremes[(name, "min")].value
+        samples = {"state": summary.pooled[(name, stride)], "max": trial_max, "min": trial_min}
         densities, edges, kde_x, kde_y, counts = [], [], [], [], []
         for kind in KINDS:
             finite = samples[kind][np.isfinite(samples[kind])]
@@ -246,6 +234,4 @@ def distribution_variables(dist: xr.Dataset) -> list[str]:
     return ordered_variables(names)
 
 
-
-
-__all__ = ["KINDS", "LAYOUT", "compute_distributions", "distribution_variables"]
+__all__ = ["KINDS", "LAYOUT", "compute_distributions", "distribution_variables", "distributions_needs"]

@@ -43,9 +43,10 @@ GEV fits (:func:`fit_gev`)
 co-occurrence table and fits a GEV to the maxima and minima of each requested variable; its
 ``gev`` table (one row per variable and kind) is flat and writes to CSV as is.
 
-Everything reads the ensemble in blocks of whole trials (all times) of at most
-``max_block_bytes`` float64 per variable read, aligned with the store's trial chunks, so a
-lazily opened 10 000-trial store is never loaded whole. Results do not depend on the block size.
+The extremes and the channels' values at them come from the one pass over the ensemble
+(:mod:`fowt.analysis.ensemble_pass`, in blocks of at most ``max_block_bytes``), so a lazily
+opened 10 000-trial store is never loaded whole; pass ``summary`` to reuse a pass made for several
+reductions (:func:`extremes_needs`). Results do not depend on the block size.
 """
 
 from __future__ import annotations
@@ -62,16 +63,8 @@ import xarray as xr
 from scipy import stats
 
 from fowt.analysis import defaults
-from fowt.analysis.blocks import (
-    DEFAULT_BLOCK_BYTES,
-    TIME_DIM,
-    TRIAL_DIM,
-    block_length,
-    chunk_hint,
-    ensemble_variables,
-    iter_blocks,
-    read_block,
-)
+from fowt.analysis.blocks import DEFAULT_BLOCK_BYTES, TIME_DIM, TRIAL_DIM, ensemble_variables
+from fowt.analysis.ensemble_pass import EnsembleSummary, Needs, summarize_ensemble
 from fowt.analysis.resampling import fit_gev_weighted
 from fowt.errors import FowtInputError
 
@@ -92,13 +85,11 @@ def _trial_coordinate(ensemble: xr.Dataset) -> np.ndarray:
     return np.arange(ensemble.sizes[TRIAL_DIM])
 
 
-def _arg_extremes(block: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """argmax, argmin over axis 1 ignoring NaN, and which rows have any finite value."""
-    finite = ~np.isnan(block)
-    valid = finite.any(axis=1)
-    high = np.where(finite, block, -np.inf)
-    low = np.where(finite, block, np.inf)
-    return np.argmax(high, axis=1), np.argmin(low, axis=1), valid
+def extremes_needs(ensemble: xr.Dataset, variables: Sequence[str] | None = None, *, with_table: bool = True) -> Needs:
+    """What the extremes of ``variables`` (every one by default) need from the pass over ``ensemble``;
+    ``with_table``: every channel's value at them too (the co-occurrence table)."""
+    names = tuple(ensemble_variables(ensemble, variables))
+    return Needs(extreme_variables=names, channels=tuple(ensemble_variables(ensemble)) if with_table else ())
 
 
 def _extreme_pass(
@@ -106,49 +97,22 @@ def _extreme_pass(
     variables: Sequence[str] | None,
     max_block_bytes: int,
     with_table: bool,
+    summary: EnsembleSummary | None = None,
 ) -> tuple[xr.Dataset, pd.DataFrame | None]:
     names = ensemble_variables(ensemble, variables)
-    channels = ensemble_variables(ensemble) if with_table else names
+    channels = ensemble_variables(ensemble)
     n_trials = int(ensemble.sizes[TRIAL_DIM])
     n_time = int(ensemble.sizes[TIME_DIM])
     times = np.asarray(ensemble[TIME_DIM].values, dtype=np.float64) if TIME_DIM in ensemble.coords else np.arange(
         n_time, dtype=np.float64
     )
     trials = _trial_coordinate(ensemble)
-    read_names = list(dict.fromkeys([*names, *channels]))
-    # one block holds every channel of a range of trials
-    length = block_length(
-        n_trials, n_time * len(read_names), max_block_bytes, chunk_hint(ensemble[read_names[0]], TRIAL_DIM)
-    )
-    values = {n: {k: np.full(n_trials, np.nan) for k in KINDS} for n in names}
-    when = {n: {k: np.full(n_trials, np.nan) for k in KINDS} for n in names}
-    rows: list[pd.DataFrame] = []
-    for sl in iter_blocks(n_trials, length):
-        blocks = {n: read_block(ensemble[n], trial=sl) for n in read_names}
-        local = np.arange(sl.stop - sl.start)
-        for name in names:
-            block = blocks[name]
-            imax, imin, valid = _arg_extremes(block)
-            for kind, idx in (("max", imax), ("min", imin)):
-                v = block[local, idx]
-                values[name][kind][sl] = np.where(valid, v, np.nan)
-                when[name][kind][sl] = np.where(valid, times[idx], np.nan)
-            if with_table:
-                for kind, idx in (("max", imax), ("min", imin)):
-                    keep = local[valid]
-                    frame = {
-                        "trial": trials[sl][keep],
-                        "variable": name,
-                        "kind": kind,
-                        "time_s": times[idx[keep]],
-                        "sample": idx[keep].astype(np.int64),
-                    }
-                    for channel in channels:
-                        frame[channel] = blocks[channel][keep, idx[keep]]
-                    part = pd.DataFrame(frame)
-                    part["_order"] = keep + sl.start
-                    rows.append(part)
-        del blocks
+    if summary is None:
+        summary = summarize_ensemble(ensemble, extremes_needs(ensemble, names, with_table=with_table),
+                                     max_block_bytes=max_block_bytes)
+    values = {n: {k: summary.extremes[(n, k)].value for k in KINDS} for n in names}
+    when = {n: {k: np.where(summary.extremes[(n, k)].valid, times[summary.extremes[(n, k)].sample], np.nan)
+                for k in KINDS} for n in names}
 
     out: dict[str, xr.DataArray] = {}
     for name in names:
@@ -171,21 +135,30 @@ def _extreme_pass(
     attrs = dict(ensemble.attrs)
     attrs.update(n_trials=n_trials, n_time=n_time, layout=LAYOUT)
     extremes = xr.Dataset(out, coords=coords, attrs=attrs)
-    table = None
-    if with_table:
-        columns = ["trial", "variable", "kind", "time_s", "sample", *channels]
-        if rows:
-            table = pd.concat(rows, ignore_index=True)
-            rank = {n: i for i, n in enumerate(names)}
-            table["_var"] = table["variable"].map(rank)
-            table["_kind"] = (table["kind"] == "min").astype(int)
-            table = table.sort_values(["_order", "_var", "_kind"], kind="stable").drop(
-                columns=["_order", "_var", "_kind"]
-            )
-            table = table[columns].reset_index(drop=True)
-        else:
-            table = pd.DataFrame({c: [] for c in columns})
+    table = _cooccurrence_table(summary, names, channels, trials, times) if with_table else None
     return extremes, table
+
+
+def _cooccurrence_table(summary: EnsembleSummary, names: Sequence[str], channels: Sequence[str],
+                        trials: np.ndarray, times: np.ndarray) -> pd.DataFrame:
+    """One row per (trial, variable, kind) with a finite extreme, in that order: when, and every channel there."""
+    picked = [summary.extremes[(name, kind)] for name in names for kind in KINDS]
+
+    def rows(values: list[np.ndarray]) -> np.ndarray:  # (trial, variable, kind) flattened trial-major
+        return np.column_stack(values).reshape(-1)
+
+    valid = rows([e.valid for e in picked])
+    sample = rows([e.sample for e in picked])[valid]
+    frame: dict[str, Any] = {
+        "trial": np.repeat(trials, len(picked))[valid],
+        "variable": np.tile(np.repeat(np.asarray(names, dtype=object), len(KINDS)), len(trials))[valid],
+        "kind": np.tile(np.asarray(KINDS * len(names), dtype=object), len(trials))[valid],
+        "time_s": times[sample],
+        "sample": sample,
+    }
+    for channel in channels:
+        frame[channel] = rows([e.channels[channel] for e in picked])[valid]
+    return pd.DataFrame(frame)
 
 
 def trial_extremes(
@@ -387,18 +360,20 @@ def summarize_extremes(
     confidence: float = defaults.CONFIDENCE,
     kinds: Sequence[str] = KINDS,
     max_block_bytes: int = DEFAULT_BLOCK_BYTES,
+    summary: EnsembleSummary | None = None,
 ) -> ExtremesSummary:
     """Extremes and co-occurrence of every variable (one pass), GEV fits of ``variables``' extremes.
 
     ``variables=None`` fits every (trial, time) variable. Variables whose extremes cannot be fitted
     (fewer than 10 finite trials, or no spread, e.g. blade pitch always reaching its 0° limit)
-    get a row with NaN parameters and the reason in ``note``.
+    get a row with NaN parameters and the reason in ``note``. ``summary``: a pass over the ensemble
+    made with (at least) :func:`extremes_needs` for every variable, else one is made here.
     """
     for kind in kinds:
         if kind not in KINDS:
             raise FowtInputError(f"gev kind: {kind!r} is not allowed; use 'max' or 'min'")
     fit_names = ensemble_variables(ensemble, variables)
-    extremes, table = _extreme_pass(ensemble, None, max_block_bytes, with_table=True)
+    extremes, table = _extreme_pass(ensemble, None, max_block_bytes, with_table=True, summary=summary)
     assert table is not None
     rows, fits = [], {}
     for i, name in enumerate(fit_names):
@@ -420,6 +395,7 @@ __all__ = [
     "DEFAULT_RETURN_PERIODS",
     "ExtremesSummary",
     "cooccurrence",
+    "extremes_needs",
     "fit_gev",
     "gev_pdf",
     "gev_row",

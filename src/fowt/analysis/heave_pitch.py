@@ -55,7 +55,9 @@ Conditional PDFs (:func:`conditional_pdfs`)
     in its own UDUNITS unit; ``overlap``, ``ks_statistic``, ``ks_pvalue`` (dimensionless) keep
     ``given``.
 
-Both read the ensemble in blocks of whole trials of the two variables (``max_block_bytes``).
+Both take their samples from the one pass over the ensemble (:mod:`fowt.analysis.ensemble_pass`,
+blocks of at most ``max_block_bytes``); pass ``summary`` to reuse a pass made for several
+reductions (:func:`heave_pitch_needs` says what these need).
 """
 
 from __future__ import annotations
@@ -69,16 +71,8 @@ import xarray as xr
 from scipy import stats
 
 from fowt.analysis import defaults
-from fowt.analysis.blocks import (
-    DEFAULT_BLOCK_BYTES,
-    TIME_DIM,
-    TRIAL_DIM,
-    block_length,
-    chunk_hint,
-    ensemble_variables,
-    iter_blocks,
-    read_block,
-)
+from fowt.analysis.blocks import DEFAULT_BLOCK_BYTES, TRIAL_DIM, ensemble_variables
+from fowt.analysis.ensemble_pass import EnsembleSummary, Needs, summarize_ensemble
 from fowt.errors import FowtInputError
 from fowt.variables import inverse_units
 
@@ -117,16 +111,26 @@ def _pair_names(ensemble: xr.Dataset, x: str, y: str) -> None:
     ensemble_variables(ensemble, [x, y])
 
 
-def _pooled_pairs(
-    ensemble: xr.Dataset, x: str, y: str, stride: int, max_block_bytes: int
-) -> tuple[np.ndarray, np.ndarray]:
-    n_trials, n_time = int(ensemble.sizes[TRIAL_DIM]), int(ensemble.sizes[TIME_DIM])
-    length = block_length(n_trials, 2 * n_time, max_block_bytes, chunk_hint(ensemble[x], TRIAL_DIM))
-    xs, ys = [], []
-    for sl in iter_blocks(n_trials, length):
-        xs.append(read_block(ensemble[x], trial=sl)[:, ::stride].ravel())
-        ys.append(read_block(ensemble[y], trial=sl)[:, ::stride].ravel())
-    xv, yv = np.concatenate(xs), np.concatenate(ys)
+def heave_pitch_needs(ensemble: xr.Dataset, a: str = "heave", b: str = "pitch", *, stride: int = 20,
+                      mode: str = defaults.PDF_MODE) -> Needs:
+    """What :func:`binned_scatter` (both ways) and :func:`conditional_pdfs` of ``a`` and ``b`` need from
+    the pass over ``ensemble``: their pooled samples and, for ``mode="trial"``, each one's extremes."""
+    _pair_names(ensemble, a, b)
+    stride = _int_at_least("stride", stride, 1)
+    extremes = (a, b) if mode == "trial" else ()
+    return Needs(extreme_variables=extremes, channels=extremes, pooled=((a, stride), (b, stride)))
+
+
+def _summary(ensemble: xr.Dataset, summary: EnsembleSummary | None, max_block_bytes: int, a: str, b: str,
+             stride: int, mode: str = "threshold") -> EnsembleSummary:
+    if summary is not None:
+        return summary
+    return summarize_ensemble(ensemble, heave_pitch_needs(ensemble, a, b, stride=stride, mode=mode),
+                              max_block_bytes=max_block_bytes)
+
+
+def _pooled_pairs(summary: EnsembleSummary, x: str, y: str, stride: int) -> tuple[np.ndarray, np.ndarray]:
+    xv, yv = summary.pooled[(x, stride)], summary.pooled[(y, stride)]
     keep = np.isfinite(xv) & np.isfinite(yv)
     return xv[keep], yv[keep]
 
@@ -146,13 +150,14 @@ def binned_scatter(
     percentiles: Sequence[float] = DEFAULT_PERCENTILES,
     *,
     max_block_bytes: int = DEFAULT_BLOCK_BYTES,
+    summary: EnsembleSummary | None = None,
 ) -> xr.Dataset:
     """Mean (and percentiles) of ``y`` in ``bins`` equal intervals of ``x``; layout in the module doc."""
     bins = _int_at_least("bins", bins, 1)
     stride = _int_at_least("stride", stride, 1)
     q = _percentiles(percentiles)
     _pair_names(ensemble, x, y)
-    xv, yv = _pooled_pairs(ensemble, x, y, stride, max_block_bytes)
+    xv, yv = _pooled_pairs(_summary(ensemble, summary, max_block_bytes, x, y, stride), x, y, stride)
     if xv.size < 2:
         raise FowtInputError(f"heave-pitch: only {xv.size} finite ({x}, {y}) pairs; need at least 2")
     lo, hi = float(xv.min()), float(xv.max())
@@ -238,6 +243,7 @@ def conditional_pdfs(
     stride: int = 20,
     percentiles: Sequence[float] = DEFAULT_PERCENTILES,
     max_block_bytes: int = DEFAULT_BLOCK_BYTES,
+    summary: EnsembleSummary | None = None,
 ) -> xr.Dataset:
     """PDFs of ``b`` at extreme ``a`` and of ``a`` at extreme ``b`` against their pooled PDFs.
 
@@ -251,26 +257,14 @@ def conditional_pdfs(
     stride = _int_at_least("stride", stride, 1)
     q = _percentiles(percentiles)
     _pair_names(ensemble, a, b)
-    n_trials, n_time = int(ensemble.sizes[TRIAL_DIM]), int(ensemble.sizes[TIME_DIM])
-    length = block_length(n_trials, 2 * n_time, max_block_bytes, chunk_hint(ensemble[a], TRIAL_DIM))
-    pooled = {a: [], b: []}
-    at_ext = {(g, k): [] for g in (a, b) for k in ("at_max", "at_min")}
-    for sl in iter_blocks(n_trials, length):
-        blocks = {a: read_block(ensemble[a], trial=sl), b: read_block(ensemble[b], trial=sl)}
-        for name in (a, b):
-            pooled[name].append(blocks[name][:, ::stride].ravel())
-        if mode == "trial":
-            rows = np.arange(sl.stop - sl.start)
-            for given, response in ((a, b), (b, a)):
-                g = blocks[given]
-                finite = ~np.isnan(g)
-                valid = finite.any(axis=1)
-                imax = np.argmax(np.where(finite, g, -np.inf), axis=1)
-                imin = np.argmin(np.where(finite, g, np.inf), axis=1)
-                at_ext[(given, "at_max")].append(blocks[response][rows[valid], imax[valid]])
-                at_ext[(given, "at_min")].append(blocks[response][rows[valid], imin[valid]])
-        del blocks
-    pa, pb = np.concatenate(pooled[a]), np.concatenate(pooled[b])
+    summary = _summary(ensemble, summary, max_block_bytes, a, b, stride, mode)
+    at_ext: dict[tuple[str, str], list[np.ndarray]] = {}
+    if mode == "trial":
+        for given, response in ((a, b), (b, a)):
+            for kind in ("max", "min"):
+                extreme = summary.extremes[(given, kind)]
+                at_ext[(given, f"at_{kind}")] = [extreme.channels[response][extreme.valid]]
+    pa, pb = summary.pooled[(a, stride)], summary.pooled[(b, stride)]
     both = np.isfinite(pa) & np.isfinite(pb)
     pa, pb = pa[both], pb[both]
     if pa.size < 2:
@@ -348,7 +342,7 @@ def conditional_pdfs(
         },
         attrs={
             "a": a, "b": b, "mode": mode, "tail": float(tail), "bins": bins, "stride": stride,
-            "n_trials": n_trials, "percentiles": [float(v) for v in q], "layout": PDF_LAYOUT,
+            "n_trials": int(ensemble.sizes[TRIAL_DIM]), "percentiles": [float(v) for v in q], "layout": PDF_LAYOUT,
         },
     )
 
@@ -375,4 +369,4 @@ def pdfs_by_response(pdfs: xr.Dataset) -> xr.Dataset:
     return out.assign_attrs(pdfs.attrs)
 
 
-__all__ = ["DEFAULT_PERCENTILES", "binned_scatter", "conditional_pdfs", "pdfs_by_response"]
+__all__ = ["DEFAULT_PERCENTILES", "binned_scatter", "conditional_pdfs", "heave_pitch_needs", "pdfs_by_response"]

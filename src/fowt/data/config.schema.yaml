@@ -27,6 +27,14 @@ properties:
     default: null
     ge: 1
     le: 1000000
+  time_chunk:
+    description: 'Output samples per Zarr chunk along `time`. The one pass of the ensemble''s reductions holds every
+      trial of one such range of every variable (n_trials x time_chunk x 12 x 4 bytes: 123 MB at 10,000 trials and
+      256): lower it for much larger ensembles. Not hashed.'
+    type: integer
+    default: 256
+    minimum: 1
+    maximum: 4000000
   seed_root:
     description: Root of the SeedSequence; trial i's streams depend on (seed_root, i) alone.
     type: integer

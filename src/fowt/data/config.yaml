@@ -12,10 +12,13 @@
 # stored in Zarr chunks of chunk_size trials (a divisor of block_size; null: one chunk per block).
 # A job writes each chunk as soon as it is simulated, so chunk_size, not block_size, bounds its
 # memory; large blocks spread the job's start-up over more trials (four blocks keep two cores busy
-# to the end). Neither is hashed: trial i is the same whatever the layout.
+# to the end). Each chunk spans time_chunk output samples: the reductions (bands, distributions,
+# extremes, heave-pitch) read the ensemble once, one such range of every trial at a time. None of
+# these is hashed: trial i is the same whatever the layout.
 n_trials: 10000
 block_size: 2500
 chunk_size: 250
+time_chunk: 256
 # Root of the SeedSequence: trial i's wind and wave streams depend on (seed_root, i) alone.
 seed_root: 2024
 

@@ -63,6 +63,8 @@ from fowt.pipeline.library import (
 )
 
 MAX_TRIALS = 1_000_000
+#: a chunk this long holds any run's whole output (20 days at 0.5 s)
+MAX_TIME_CHUNK = 4_000_000
 MAX_SEED = 2**128 - 1
 MAX_BINS = 100_000
 WAVE_PHASES: tuple[str, ...] = PHASE_METHODS
@@ -382,6 +384,11 @@ class StudyConfig(Section):
         None, ge=1, le=MAX_TRIALS,
         description="Trials per Zarr chunk along `trial` (and per batch a job simulates at once, which bounds "
         "its memory): a divisor of block_size; null, or at least block_size, is one chunk per block. Not hashed.")
+    time_chunk: Integer = Field(
+        256, ge=1, le=MAX_TIME_CHUNK,
+        description="Output samples per Zarr chunk along `time`. The one pass of the ensemble's reductions holds "
+        "every trial of one such range of every variable (n_trials x time_chunk x 12 x 4 bytes: 123 MB at 10,000 "
+        "trials and 256): lower it for much larger ensembles. Not hashed.")
     seed_root: Integer = Field(ge=0, le=MAX_SEED, description="Root of the SeedSequence; trial i's streams depend on (seed_root, i) alone.")
     preset: Literal[tuple(PRESETS)] = Field(description="Physics preset.")  # type: ignore[valid-type]
     physics_overrides: Annotated[
@@ -624,6 +631,7 @@ class StudyConfig(Section):
             "n_trials": self.n_trials,
             "block_size": self.block_size,
             "chunk_size": self.trials_per_chunk,
+            "time_chunk": self.time_chunk,
             "seed_root": self.seed_root,
             "preset": self.physics.name,
             "physics_overrides": dict(self.physics_overrides),

@@ -2,6 +2,8 @@
 
 Each reads the ensemble (or, for the validation runs, simulates from its settings), calls one
 analysis of :mod:`fowt.analysis`, and writes its store (with provenance) and its figure.
+``reductions`` makes the bands, distributions, extremes and heave-pitch products from one pass
+over the ensemble (:mod:`fowt.analysis.ensemble_pass`), the same files as the four stages.
 """
 
 from __future__ import annotations
@@ -28,11 +30,14 @@ from fowt.pipeline.stages.common import (
 
 def bands(*, ensemble: str, percentiles: Sequence[float], output: str, figure: str | None = None) -> None:
     """The ``percentiles`` (%) across the ensemble's trials at every time: a store and its figure."""
+    _bands(open_ensemble(ensemble), None, percentiles, output, figure)
+
+
+def _bands(trials: Any, summary: Any, percentiles: Sequence[float], output: str, figure: str | None) -> None:
     from fowt.analysis.bands import compute_bands
     from fowt.figures.bands import plot_bands
 
-    trials = open_ensemble(ensemble)
-    result = compute_bands(trials, list(percentiles))
+    result = compute_bands(trials, list(percentiles), summary=summary)
     write_product(result, output, provenance("bands", {"percentiles": percentiles}, trials))
     if figure:
         write_figure(plot_bands, result, figure)
@@ -41,11 +46,14 @@ def bands(*, ensemble: str, percentiles: Sequence[float], output: str, figure: s
 
 def distributions(*, ensemble: str, bins: int, stride: int, output: str, figure: str | None = None) -> None:
     """Pooled-state PDFs (every ``stride``-th sample, ``bins`` bins) and per-trial extreme-value PDFs."""
+    _distributions(open_ensemble(ensemble), None, bins, stride, output, figure)
+
+
+def _distributions(trials: Any, summary: Any, bins: int, stride: int, output: str, figure: str | None) -> None:
     from fowt.analysis.distributions import compute_distributions
     from fowt.figures.distributions import plot_distributions
 
-    trials = open_ensemble(ensemble)
-    result = compute_distributions(trials, bins, stride)
+    result = compute_distributions(trials, bins, stride, summary=summary)
     settings = {"bins": bins, "stride": stride}
     write_product(result, output, provenance("distributions", settings, trials))
     if figure:
@@ -98,25 +106,29 @@ def kd_sweep(*, spec_json: str, rotor_table: str, output: str, threads: int | No
 def extremes(*, ensemble: str, spec_json: str, output: str, gev: str, cooccurrence: str, figures_dir: str) -> None:
     """Per-trial extremes (a store), the co-occurrence table, GEV fits with bootstrap intervals (a
     table) and one figure per fit (``<variable>_<max|min>.png``; a note where no fit is possible)."""
+    _extremes(open_ensemble(ensemble), None, json_arg("--spec-json", spec_json), output, gev, cooccurrence, figures_dir)
+
+
+def _extremes(trials: Any, summary: Any, spec: dict[str, Any], output: str, gev: str, cooccurrence: str,
+              figures_dir: str) -> None:
     from fowt import store
     from fowt.analysis.extremes import summarize_extremes
 
-    spec = json_arg("--spec-json", spec_json)
-    trials = open_ensemble(ensemble)
     started = time.perf_counter()
-    summary = summarize_extremes(
+    fitted = summarize_extremes(
         trials,
         list(setting(spec, "variables")),
         n_boot=int(setting(spec, "n_boot")),
         seed=int(setting(spec, "seed")),
         return_periods=[float(p) for p in setting(spec, "return_periods")],
         confidence=float(setting(spec, "confidence")),
+        summary=summary,
     )
-    write_product(with_cf(summary.extremes, {}, "extremes"), output, provenance("extremes", spec, trials))
-    store.write_text_atomic(gev, summary.gev.to_csv(index=False))
-    store.write_text_atomic(cooccurrence, summary.cooccurrence.to_csv(index=False))
-    _write_gev_figures(summary, trials, figures_dir)
-    log(f"extremes: {len(summary.gev)} GEV rows ({len(summary.fits)} fitted), {len(summary.cooccurrence)} "
+    write_product(with_cf(fitted.extremes, {}, "extremes"), output, provenance("extremes", spec, trials))
+    store.write_text_atomic(gev, fitted.gev.to_csv(index=False))
+    store.write_text_atomic(cooccurrence, fitted.cooccurrence.to_csv(index=False))
+    _write_gev_figures(fitted, trials, figures_dir)
+    log(f"extremes: {len(fitted.gev)} GEV rows ({len(fitted.fits)} fitted), {len(fitted.cooccurrence)} "
         f"co-occurrence rows in {time.perf_counter() - started:.1f} s -> {output}")
 
 
@@ -147,17 +159,23 @@ PDF_CF = {"percentile": {"long_name": "percentile of the response"}}
 def heave_pitch(*, ensemble: str, spec_json: str, output: str, swapped: str, pdfs: str, figure: str | None = None) -> None:
     """Pitch binned by heave (``output``), heave binned by pitch (``swapped``), and the PDFs of each
     at the other's extremes (``pdfs``), with their figure."""
-    from fowt.analysis.heave_pitch import binned_scatter, conditional_pdfs, pdfs_by_response
+    _heave_pitch(open_ensemble(ensemble), None, json_arg("--spec-json", spec_json), output, swapped, pdfs, figure)
+
+
+def _heave_pitch(trials: Any, summary: Any, spec: dict[str, Any], output: str, swapped: str, pdfs: str,
+                 figure: str | None) -> None:
+    from fowt.analysis.ensemble_pass import summarize_ensemble
+    from fowt.analysis.heave_pitch import binned_scatter, conditional_pdfs, heave_pitch_needs, pdfs_by_response
     from fowt.figures.events import plot_heave_pitch
 
-    spec = json_arg("--spec-json", spec_json)
-    trials = open_ensemble(ensemble)
-    bins, stride = int(setting(spec, "bins")), int(setting(spec, "stride"))
-    pitch_by_heave = binned_scatter(trials, "heave", "pitch", bins=bins, stride=stride)
-    heave_by_pitch = binned_scatter(trials, "pitch", "heave", bins=bins, stride=stride)
+    bins, stride, mode = int(setting(spec, "bins")), int(setting(spec, "stride")), str(setting(spec, "pdf_mode"))
+    if summary is None:
+        summary = summarize_ensemble(trials, heave_pitch_needs(trials, stride=stride, mode=mode))
+    pitch_by_heave = binned_scatter(trials, "heave", "pitch", bins=bins, stride=stride, summary=summary)
+    heave_by_pitch = binned_scatter(trials, "pitch", "heave", bins=bins, stride=stride, summary=summary)
     conditional = conditional_pdfs(
-        trials, "heave", "pitch", mode=str(setting(spec, "pdf_mode")), tail=float(setting(spec, "tail")),
-        bins=int(setting(spec, "pdf_bins")), stride=stride,
+        trials, "heave", "pitch", mode=mode, tail=float(setting(spec, "tail")),
+        bins=int(setting(spec, "pdf_bins")), stride=stride, summary=summary,
     )
     attrs = provenance("heave_pitch", spec, trials)
     write_product(with_cf(pitch_by_heave, BINNED_CF, "heave_pitch"), output, attrs)
@@ -167,3 +185,35 @@ def heave_pitch(*, ensemble: str, spec_json: str, output: str, swapped: str, pdf
         plot_heave_pitch([pitch_by_heave, heave_by_pitch], conditional, figure)
     log(f"heave-pitch: r = {pitch_by_heave.attrs['pearson_r']:.3f} ({pitch_by_heave.attrs['n_samples']} pairs) "
         f"-> {output}")
+
+
+def reductions(
+    *, ensemble: str, spec_json: str, bands: str, bands_figure: str, distributions: str, distributions_figure: str,
+    extremes: str, gev: str, cooccurrence: str, gev_figures: str, heave_pitch: str, pitch_heave: str,
+    heave_pitch_pdfs: str, heave_pitch_figure: str,
+) -> None:
+    """The products of ``bands``, ``distributions``, ``extremes`` and ``heave-pitch`` from one pass over
+    the ensemble; ``spec_json`` holds each one's settings under its name."""
+    from fowt.analysis.bands import bands_needs
+    from fowt.analysis.distributions import distributions_needs
+    from fowt.analysis.ensemble_pass import summarize_ensemble
+    from fowt.analysis.extremes import extremes_needs
+    from fowt.analysis.heave_pitch import heave_pitch_needs
+
+    spec = json_arg("--spec-json", spec_json)
+    settings = {name: setting(spec, name) for name in ("bands", "distributions", "extremes", "heave_pitch")}
+    percentiles = [float(p) for p in setting(settings["bands"], "percentiles")]
+    bins, stride = int(setting(settings["distributions"], "bins")), int(setting(settings["distributions"], "stride"))
+    pair = settings["heave_pitch"]
+    trials = open_ensemble(ensemble)
+    started = time.perf_counter()
+    summary = summarize_ensemble(
+        trials,
+        bands_needs(trials, percentiles) | distributions_needs(trials, stride) | extremes_needs(trials)
+        | heave_pitch_needs(trials, stride=int(setting(pair, "stride")), mode=str(setting(pair, "pdf_mode"))),
+    )
+    log(f"reductions: one pass over {trials.sizes['trial']} trials in {time.perf_counter() - started:.1f} s")
+    _bands(trials, summary, percentiles, bands, bands_figure)
+    _distributions(trials, summary, bins, stride, distributions, distributions_figure)
+    _extremes(trials, summary, settings["extremes"], extremes, gev, cooccurrence, gev_figures)
+    _heave_pitch(trials, summary, pair, heave_pitch, pitch_heave, heave_pitch_pdfs, heave_pitch_figure)

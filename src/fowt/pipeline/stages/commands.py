@@ -142,6 +142,19 @@ STAGES: tuple[Stage, ...] = (
         arg("--pdfs", help="conditional PDFs (.zarr)"),
         FIGURE,
     )),
+    Stage("reductions", analyses.reductions,
+          "The bands, distributions, extremes and heave-pitch products from one pass over the ensemble.", (
+        arg("--ensemble"),
+        arg("--spec-json", help="the settings of each, under bands, distributions, extremes, heave_pitch"),
+        *(arg(f"--{name}", help=text) for name, text in (
+            ("bands", "percentile bands (.zarr)"), ("bands-figure", "their figure"),
+            ("distributions", "distributions (.zarr)"), ("distributions-figure", "their figure"),
+            ("extremes", "per-trial extremes (.zarr)"), ("gev", "GEV table (.csv)"),
+            ("cooccurrence", "co-occurrence table (.csv)"), ("gev-figures", "folder of GEV figures"),
+            ("heave-pitch", "pitch binned by heave (.zarr)"), ("pitch-heave", "heave binned by pitch (.zarr)"),
+            ("heave-pitch-pdfs", "conditional PDFs (.zarr)"), ("heave-pitch-figure", "their figure"),
+        )),
+    )),
     Stage("loads", loads.loads, "Damage-equivalent loads per trial (rainflow), their distribution and return levels.", (
         arg("--ensemble"),
         arg("--spec-json", help="channels, wohler_exponent, reference_cycles, bins, n_boot, return_periods"),

@@ -135,7 +135,7 @@ def simulate_block(
         "block_stop": stop,
     }
     started = time.perf_counter()
-    with store.block_writer(output, attrs, chunk) as append:
+    with store.block_writer(output, attrs, chunk, document.get("time_chunk")) as append:
         for first in range(start, stop, batch):
             part = simulate_trials(
                 range(first, min(first + batch, stop)),
