@@ -39,7 +39,7 @@ def test_histograms_integrate_to_one():
 def test_trial_extremes_equal_xarray_reductions():
     ds = ensemble()
     ds["heave"][5, 7] = np.nan  # skipped, as Dataset.max does
-    out = distributions.compute_distributions(ds, max_block_bytes=301 * 8 * 7)  # several trial blocks
+    out = distributions.compute_distributions(ds, max_block_bytes=301 * 8 * 7)  # several time blocks
     for name in ("heave", "pitch"):
         np.testing.assert_array_equal(out[f"{name}_trial_max"].values, ds[name].max("time").values)
         np.testing.assert_array_equal(out[f"{name}_trial_min"].values, ds[name].min("time").values)

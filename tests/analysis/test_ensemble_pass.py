@@ -115,3 +115,27 @@ def test_every_stored_chunk_is_read_once_when_a_time_chunk_of_every_trial_fits(t
     opened, reads = counted(path)
     summarize_ensemble(opened, NEEDS, max_block_bytes=one_chunk_of_every_trial // 2)
     assert max(n for key, n in reads.items() if key.split("/")[0] in NAMES and "/c/" in key) > 1
+
+
+def test_memory_stays_at_the_block_and_what_is_kept_not_the_ensemble(tmp_path):
+    import tracemalloc
+
+    rng = np.random.default_rng(2)
+    n_trials, n_time = 64, 4000
+    big = xr.Dataset(
+        {name: (("trial", "time"), rng.normal(size=(n_trials, n_time)).astype(np.float32), {"units": "m", "long_name": name})
+         for name in NAMES},
+        coords={"trial": np.arange(n_trials), "time": ("time", np.arange(n_time) * 0.5, {"units": "s", "long_name": "time"})},
+    )
+    path = store.write_block(big, tmp_path / "big.zarr", chunk_trials=16, chunk_times=100)
+    opened = xr.open_zarr(path, consolidated=True, chunks=None)
+    needs = Needs(band_variables=NAMES, percentiles=Q, extreme_variables=NAMES, channels=NAMES,
+                  pooled=tuple((name, 20) for name in NAMES))
+    budget = 4 * n_trials * len(NAMES) * 100  # one time chunk of every trial: 77 kB
+    tracemalloc.start()
+    summary = summarize_ensemble(opened, needs, max_block_bytes=budget)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    kept = sum(a.nbytes for a in summary.pooled.values())
+    ensemble_bytes = 4 * n_trials * n_time * len(NAMES)  # 3 MB
+    assert peak < kept + ensemble_bytes / 2, (peak, kept, ensemble_bytes)  # 1.4 MB; holding the blocks: 4.3 MB

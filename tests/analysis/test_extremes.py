@@ -49,7 +49,7 @@ def test_trial_extremes_match_numpy_and_skip_nan():
 def test_results_do_not_depend_on_the_block_size():
     ds = ensemble(37, 29)
     whole = extremes.trial_extremes(ds)
-    blocks = extremes.trial_extremes(ds, max_block_bytes=8 * 29 * 3 * 4)  # a few trials per block
+    blocks = extremes.trial_extremes(ds, max_block_bytes=8 * 37 * 3 * 4)  # four samples of every trial per block
     xr.testing.assert_identical(whole, blocks)
     pd.testing.assert_frame_equal(extremes.cooccurrence(ds), extremes.cooccurrence(ds, max_block_bytes=2000))
 

@@ -151,14 +151,15 @@ def _block_dtype(da: xr.DataArray) -> type:
 
 
 def _time_statistics(block: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
-    """Percentiles (len(q), n), min (n) and max (n) over axis 0 in float64, and the count of NaNs."""
-    block = block.astype(np.float64, copy=False)
-    n_missing = int(np.isnan(block).sum())
+    """Percentiles (len(q), n), min (n) and max (n) over the trials (axis 0) in float64, and the count of NaNs."""
+    # each time's trials contiguous: NumPy partitions a row twice as fast as a strided column
+    by_time = np.ascontiguousarray(block.T, dtype=np.float64)
+    n_missing = int(np.isnan(by_time).sum())
     if n_missing == 0:
-        return np.percentile(block, q, axis=0), block.min(axis=0), block.max(axis=0), 0
+        return np.percentile(by_time, q, axis=1), by_time.min(axis=1), by_time.max(axis=1), 0
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns give NaN, as they should
-        return np.nanpercentile(block, q, axis=0), np.nanmin(block, axis=0), np.nanmax(block, axis=0), n_missing
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN times give NaN, as they should
+        return np.nanpercentile(by_time, q, axis=1), np.nanmin(by_time, axis=1), np.nanmax(by_time, axis=1), n_missing
 
 
 def summarize_ensemble(
@@ -184,7 +185,7 @@ def summarize_ensemble(
         for (name, kind), extreme in extremes.items():
             extreme.update(kind, blocks[name], blocks, sl.start)
         for (name, stride), parts in pieces.items():
-            parts.append(blocks[name][:, (-sl.start) % stride :: stride])
+            parts.append(blocks[name][:, (-sl.start) % stride :: stride].copy())  # a view would hold the block
         del blocks
     pooled = {key: np.hstack(parts).astype(np.float64).ravel() for key, parts in pieces.items()}
     return EnsembleSummary(q, bands, extremes, pooled)
