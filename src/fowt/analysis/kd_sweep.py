@@ -165,6 +165,4 @@ def run_kd_sweep(
     return out
 
 
-
-
 __all__ = ["PAPER_BEST_KD", "SWEEP_INITIAL_STATE", "default_kd_values", "run_kd_sweep", "sweep_inputs"]

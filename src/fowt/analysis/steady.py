@@ -168,6 +168,4 @@ def run_steady(
     return out
 
 
-
-
 __all__ = ["REFERENCE", "STEADY_CASES", "SteadyCase", "run_steady", "steady_run_settings"]

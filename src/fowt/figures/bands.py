@@ -21,7 +21,6 @@ def _percentile_row(bands: xr.Dataset, name: str, p: float) -> np.ndarray | None
     return np.asarray(bands[name].isel(percentile=int(hit[0])).values)
 
 
-
 def _trajectory_series(trajectory: xr.Dataset | None, name: str) -> xr.DataArray | None:
     if trajectory is None or name not in trajectory:
         return None
@@ -33,7 +32,6 @@ def _trajectory_series(trajectory: xr.Dataset | None, name: str) -> xr.DataArray
     if da.dims != (TIME_DIM,):
         raise FowtInputError(f"trajectory: variable {name!r} must have the single dim 'time', not {da.dims}")
     return da
-
 
 
 def plot_bands(

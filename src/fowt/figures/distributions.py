@@ -14,13 +14,11 @@ from fowt.figures import style as plotting
 KIND_LABELS: dict[str, str] = {"state": "all states", "max": "per-trial maxima", "min": "per-trial minima"}
 
 
-
 KIND_COLORS: dict[str, str] = {
     "state": plotting.COLORS["state"],
     "max": plotting.COLORS["maximum"],
     "min": plotting.COLORS["minimum"],
 }
-
 
 
 def plot_distributions(

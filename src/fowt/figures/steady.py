@@ -12,7 +12,6 @@ from fowt.figures import style as plotting
 PLOTTED: tuple[str, ...] = ("surge", "heave", "pitch", "rotor_speed")
 
 
-
 def plot_steady(ds: xr.Dataset, path: str, *, title: str | None = None) -> str:
     """Surge, heave, pitch and rotor speed versus time for every case, the paper's 12.1 rpm marked.
 

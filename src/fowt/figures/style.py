@@ -53,8 +53,6 @@ os.umask(_UMASK)
 FORMATS: tuple[str, ...] = ("png", "pdf", "svg")
 
 
-
-
 def label(attrs: Mapping[str, Any] | Any, fallback: str = "", *, units: str | None = None) -> str:
     """An axis label ``"long_name [units]"`` from CF attrs (a mapping or anything with ``.attrs``).
 
@@ -75,8 +73,6 @@ def panel_title(attrs: Mapping[str, Any], fallback: str, max_chars: int = 48) ->
     """A panel title: the long name (or ``fallback``), shortened with an ellipsis past ``max_chars``."""
     text = str(attrs.get("long_name") or fallback.replace("_", " "))
     return text if len(text) <= max_chars else text[: max_chars - 1].rstrip() + "…"
-
-
 
 
 @contextlib.contextmanager
