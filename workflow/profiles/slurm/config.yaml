@@ -30,10 +30,8 @@ set-resources:
   simulate_block:
     mem_mb: 1500                # one 1,000-trial block of the default study needs ~1.2 GB
     runtime: 60
-  bands:
-    mem_mb: 4000
-  distributions:
-    mem_mb: 4000
+  reductions:
+    mem_mb: 4000                # the one pass keeps the pooled samples and extremes: 0.7 GB at 10,000 trials
   kd_sweep:
     runtime: 60
 
