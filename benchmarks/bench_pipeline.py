@@ -16,7 +16,7 @@ Snakemake's progress as it goes, and samples the resident memory of the whole pr
   its chunks with the blocks), plus a per-product breakdown;
 - per-rule totals from the rules' ``benchmark:`` files (count, seconds, max RSS);
 - for a run with fewer trials than the full study, ``extrapolated_full_wall_s``: the time of the
-  stages that grow with the trial count (simulation, ensemble, bands, distributions) scaled to
+  stages that grow with the trial count (simulation, ensemble, the one pass of the reductions) scaled to
   10,000 trials, plus the rest as measured (a rough guide only; so is the extrapolated store size).
 
 With ``--trials N1 N2 …`` it runs the study at each count and fits wall = intercept + slope ×
@@ -49,7 +49,7 @@ OUTPUT = REPO / "benchmarks" / "output"
 #: issue 12: the whole study in 8 minutes on two cores and 2 GB; the store at most 2 GB
 TARGETS = {"wall_s": 8 * 60, "peak_rss_bytes": 2 * 10**9, "store_bytes": 2 * 10**9}
 FULL_TRIALS = 10_000
-SCALES_WITH_TRIALS = ("simulate_block", "ensemble", "bands", "distributions", "seeds")
+SCALES_WITH_TRIALS = ("simulate_block", "ensemble", "reductions", "seeds")
 PAGE = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096
 LOAD_BEFORE = os.getloadavg()[0]
 
