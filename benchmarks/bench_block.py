@@ -46,7 +46,8 @@ def _spec(folder: Path, chunk_size: int | None) -> tuple[Path, Path, str]:
     simulation = study.simulation_spec()
     simulation_hash = config_hash(simulation)
     spec = folder / "simulation.json"
-    spec.write_text(canonical_json({"simulation": simulation, "chunk_size": chunk_size, "diverged_trials": "stop"}))
+    spec.write_text(canonical_json({"simulation": simulation, "chunk_size": chunk_size, "time_chunk": study.time_chunk,
+                                    "diverged_trials": "stop"}))
     return spec, study.rotor.file(), simulation_hash
 
 
@@ -106,7 +107,8 @@ def main() -> None:
                         help=f"trials per chunk (default: the study's, {study.trials_per_chunk})")
     args = parser.parse_args()
     os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # both on one CPU, the child too
-    print(f"load average {os.getloadavg()[0]:.2f}; a block of {args.trials} trials in chunks of {args.chunk_size}")
+    print(f"load average {os.getloadavg()[0]:.2f}; a block of {args.trials} trials in chunks of {args.chunk_size} "
+          f"trials x {_study().time_chunk} samples")
     block, wall = block_cpu_s(args.trials, args.chunk_size)
     kernel = kernel_cpu_s(args.trials, min(integration_batch(args.chunk_size), args.trials))
     overhead = block - kernel

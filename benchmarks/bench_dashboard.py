@@ -1,10 +1,11 @@
 """Dashboard speed on a full-size store: time to first render and time to switch trial.
 
-    .venv/bin/python benchmarks/bench_dashboard.py [--trials 10000] [--block-size 250] [--check]
+    .venv/bin/python benchmarks/bench_dashboard.py [--trials 10000] [--block-size 250] [--time-chunk 256] [--check]
 
 Synthesizes (once, cached in ``benchmarks/output/dashboard-<trials>x<block>/``) a results folder
 of the study's shape: ``trials`` × 3001 samples (0…1500 s every 0.5 s) of the twelve float32
-channels, chunked one simulation block of trials × all times, written with fowt's own writers
+channels, chunked one simulation block of trials × ``time_chunk`` samples (the study's default),
+written with fowt's own writers
 (:func:`fowt.store.write_block`, :func:`fowt.store.build_ensemble`), plus bands and distributions
 (computed on a subset of the trials, for speed; layouts are the real ones) and the catalog
 (:func:`fowt.pipeline.catalog.build_catalog`). The data are smooth random series (AR(1) noise), so the
@@ -13,7 +14,8 @@ chunks compress like real float32 trajectories do, i.e. hardly.
 Then it measures
 
 - **server side**: opening the folder (catalog, ensemble metadata, bands), building a session's
-  page, and switching trial (the read of one trial: one chunk per channel; cold = a block not
+  page, and switching trial (the read of one trial: its block's chunk of every time range of every
+  channel; cold = a block not
   read before);
 - **in the browser** (when ``/usr/bin/chromium`` exists): ``panel serve dashboard/app.py --args
   FOLDER`` on 127.0.0.1, headless Chromium via Playwright; *first render* = from navigation to
@@ -121,7 +123,7 @@ def synthetic_events(ensemble, n_per_category: int = 20, seed: int = 7):
     return pd.DataFrame(rows, columns=list(EVENT_COLUMNS))
 
 
-def synthesize(folder: Path, n_trials: int, block_size: int, subset: int = 500) -> Path:
+def synthesize(folder: Path, n_trials: int, block_size: int, time_chunk: int, subset: int = 500) -> Path:
     """Write (once) a results folder of ``n_trials`` synthetic trials; returns the folder.
 
     The events table and the catalog are rewritten every time (cheap); the stores only when
@@ -144,7 +146,8 @@ def synthesize(folder: Path, n_trials: int, block_size: int, subset: int = 500) 
         for start in range(0, n_trials, block_size):
             stop = min(n_trials, start + block_size)
             path = store.block_path(results, simulation_hash, start, stop)
-            store.write_block(_block_dataset(start, stop, rng), path, attrs={"config_hash": simulation_hash})
+            store.write_block(_block_dataset(start, stop, rng), path, attrs={"config_hash": simulation_hash},
+                              chunk_times=time_chunk)
             blocks.append(path)
         log(f"synthetic: {len(blocks)} blocks of {block_size} trials in {time.perf_counter() - started:.1f} s")
         store.build_ensemble(blocks, results / store.ENSEMBLE_STORE)
@@ -156,7 +159,7 @@ def synthesize(folder: Path, n_trials: int, block_size: int, subset: int = 500) 
         dist = compute_distributions(sample)
         dist.attrs["n_trials"] = n_trials
         store.write_dataset(dist, results / "distributions.zarr", attrs={"product": "distributions"})
-        marker.write_text(json.dumps({"n_trials": n_trials, "block_size": block_size}))
+        marker.write_text(json.dumps({"n_trials": n_trials, "block_size": block_size, "time_chunk": time_chunk}))
         size = sum(f.stat().st_size for f in (results / store.ENSEMBLE_STORE).rglob("*") if f.is_file())
         log(f"synthetic: stores ready ({size / 2**30:.2f} GiB ensemble) in {time.perf_counter() - started:.1f} s")
     synthetic_events(store.open_ensemble(results)).to_csv(results / "events.csv", index=False)
@@ -275,23 +278,27 @@ def browser_side(folder: Path, block_size: int, n_trials: int) -> dict[str, floa
 
 
 def main(argv: list[str] | None = None) -> int:
+    from fowt.pipeline.study import StudyConfig
+
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--trials", type=int, default=10_000)
     parser.add_argument("--block-size", type=int, default=250)
+    parser.add_argument("--time-chunk", type=int, default=StudyConfig.model_fields["time_chunk"].default,
+                        help="samples per chunk along time (default: the study's)")
     parser.add_argument("--folder", type=Path, default=None, help="synthetic results folder (default benchmarks/output/...)")
     parser.add_argument("--no-browser", action="store_true")
     parser.add_argument("--check", action="store_true", help="exit 1 if a target is missed")
     args = parser.parse_args(argv)
     os.environ.setdefault("NUMBA_NUM_THREADS", "2")
-    folder = args.folder or OUTPUT / f"dashboard-{args.trials}x{args.block_size}"
-    synthesize(folder, args.trials, args.block_size)
+    folder = args.folder or OUTPUT / f"dashboard-{args.trials}x{args.block_size}x{args.time_chunk}"
+    synthesize(folder, args.trials, args.block_size, args.time_chunk)
     timings = server_side(folder, args.block_size, args.trials)
     if not args.no_browser:
         if CHROMIUM.exists():
             timings.update(browser_side(folder, args.block_size, args.trials))
         else:
             log(f"browser timings skipped: {CHROMIUM} is missing (apt-get install chromium)")
-    print(f"\ndashboard on {args.trials} trials x {N_TIME} samples, chunks of {args.block_size} trials")
+    print(f"\ndashboard on {args.trials} trials x {N_TIME} samples, chunks of {args.block_size} trials x {args.time_chunk} samples")
     for key, value in timings.items():
         print(f"  {key:32s} {value:8.3f}")
     missed = []
