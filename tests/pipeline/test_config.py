@@ -286,6 +286,8 @@ BAD = [
     ({"run.output_dt_s": 0.75}, "run.output_dt_s: 0.75 is not allowed; the kept time run.duration_s - run.spin_up_s (50 s) must be"),
     ({"environment": None}, "environment: null is not allowed; use a mapping with keys"),
     ({"threads": 0}, "threads: 0"),
+    ({"time_chunk": 0}, "time_chunk: 0 is not allowed; use an integer from 1 to 4000000"),
+    ({"time_chunk": "256"}, "time_chunk: '256'"),
     ({"analysis.bands.percentiles": [10, 150]}, "analysis.bands.percentiles[1]: 150"),
     ({"analysis.bands.percentiles": []}, "analysis.bands.percentiles"),
     ({"analysis.bands.percentiles": [50, 50]}, "analysis.bands.percentiles"),
