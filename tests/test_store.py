@@ -42,12 +42,12 @@ def fake_block(start: int, stop: int, root: int = 3, n_time: int = N_TIME) -> xr
     return ds
 
 
-def write_blocks(results, ranges, simhash="h" * 16, chunk_trials=None, **kwargs):
+def write_blocks(results, ranges, simhash="h" * 16, chunk_trials=None, chunk_times=None, **kwargs):
     paths = []
     for start, stop in ranges:
         path = store.block_path(results, simhash, start, stop)
         store.write_block(fake_block(start, stop, **kwargs), path, attrs={"config_hash": simhash},
-                          chunk_trials=chunk_trials)
+                          chunk_trials=chunk_trials, chunk_times=chunk_times)
         paths.append(path)
     return paths
 
@@ -369,6 +369,18 @@ def _flip_a_byte(path):
     data = bytearray(path.read_bytes())
     data[len(data) // 2] ^= 0xFF
     path.write_bytes(bytes(data))
+
+
+def test_a_corrupted_chunk_of_a_block_of_several_chunks_names_its_block(tmp_path):
+    paths = write_blocks(tmp_path, [(0, 4), (4, 8)], chunk_trials=2, chunk_times=3)
+    ensemble = store.build_ensemble(paths, tmp_path / "ensemble.zarr")
+    linked = sorted(p.relative_to(ensemble) for p in (ensemble / "surge" / "c").rglob("*") if p.is_file())
+    assert len(linked) == 4 * -(-xr.open_zarr(paths[0]).sizes["time"] // 3)  # every chunk of every block, hard-linked
+    assert all(os.path.samefile(ensemble / p, paths[int(p.parts[2]) // 2] / "surge" / "c" / str(int(p.parts[2]) % 2) / p.parts[3])
+               for p in linked)
+    _flip_a_byte(paths[1] / "surge" / "c" / "1" / "0")  # the ensemble's trial chunk 3
+    with pytest.raises(FowtInputError, match=r"surge/c/3/0 is corrupted.*simulation block trials-0000004-0000008\.zarr"):
+        store.open_ensemble(tmp_path)
 
 
 def _results_with_ensemble(tmp_path):
