@@ -323,6 +323,43 @@ def test_kernel_cache_is_stamped_with_every_module_it_inlines():
         assert function._cache._impl.locator.get_source_stamp() == kernel_jit.kernel_sources_digest()
 
 
+TRIALS_IN_A_PROCESS = """
+import sys, warnings
+import numpy as np
+from fowt.inputs.environment import Environment
+from fowt.inputs.seeds import seed_table
+from fowt.model import integrate as integ, physics as presets
+from fowt.model.rotor import default_rotor_table
+from fowt.model.run import RunSettings
+from fowt.simulate import trial_seas, trial_winds_mps
+
+warnings.simplefilter("ignore")
+physics, run = presets.preset("paper"), RunSettings(duration_s=100.0, spin_up_s=0.0)
+seeds = seed_table(2024, range(64))
+wind = trial_winds_mps(seeds["wind_seed"], Environment(), run)
+seas = trial_seas(seeds["wave_seed"], physics, Environment(), "seedsequence")
+np.save(sys.argv[1], integ.integrate(physics, default_rotor_table(), run, wind, seas, threads=1))
+"""
+
+
+def test_the_process_that_compiles_the_kernel_runs_what_later_processes_load(tmp_path):
+    """numba's freshly compiled kernel and the one loaded from its cache differ in the last bits
+    (every one of these 64 trajectories, without the child compile of integrate._run_cached)."""
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    env.pop(integ.COMPILING_CHILD, None)
+    for name in ("first", "second"):
+        subprocess.run([sys.executable, "-c", TRIALS_IN_A_PROCESS, str(tmp_path / f"{name}.npy")], env=env,
+                       check=True, timeout=600)
+        if name == "first":  # the first process found no cache and had one made
+            assert list((tmp_path / "cache").rglob("rk4.integrate_batch-*.nbi"))
+    first, second = np.load(tmp_path / "first.npy"), np.load(tmp_path / "second.npy")
+    assert np.array_equal(first, second, equal_nan=True)
+
+
 def test_physics_is_frozen_dataclass():
     with pytest.raises(dataclasses.FrozenInstanceError):
         presets.PAPER.double_drag = False  # type: ignore[misc]

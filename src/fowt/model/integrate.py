@@ -3,10 +3,16 @@
 from __future__ import annotations
 
 import math
+import os
+import pickle
+import subprocess
+import sys
 import warnings
 from collections.abc import Sequence
+from typing import Any
 
 import numba
+import numba.core.caching as numba_caching
 import numpy as np
 from tqdm.auto import tqdm
 
@@ -175,7 +181,8 @@ def integrate(
                 k_re, k_im, waves_on = _lane_amplitudes(waves[start:stop], groups, n_comp)
                 view = out[:, start:stop]
                 chunk = np.empty((k.N_CHANNELS, stop - start, run.n_outputs))
-                k.integrate_batch(
+                _run_cached(
+                    k.integrate_batch,
                     prm, x0, wind[start:stop], gains[start:stop], groups, run.dt_s, run.n_steps, run.spin_up_steps,
                     run.output_stride, table.tsr, table.pitch_deg, table.cp, table.ct, waves_on, k_re, k_im,
                     mean_weights, point_weights, omegas, chunk,
@@ -185,6 +192,39 @@ def integrate(
     finally:
         numba.set_num_threads(previous_threads)
     return out
+
+
+#: Set in the child process that compiles the kernel for its parent (:func:`_run_cached`).
+COMPILING_CHILD = "FOWT_KERNEL_COMPILING_CHILD"
+
+
+def _in_cache(dispatcher: Any, signature: tuple) -> bool:
+    """Whether numba's cache holds ``dispatcher``'s machine code for ``signature`` (nothing compiled or loaded)."""
+    cache = getattr(dispatcher, "_cache", None)
+    if not isinstance(cache, numba_caching.FunctionCache):
+        return True  # caching is off: there is no cached code to agree with
+    # numba's own cache key and index, read as its dispatcher does before it compiles
+    key = cache._index_key(signature, dispatcher.targetctx.codegen())
+    return key in (cache._cache_file._load_index() or {})
+
+
+def _run_cached(dispatcher: Any, *args: Any) -> None:
+    """Call the kernel ``dispatcher`` with the machine code numba caches for ``args``, never a fresh compile.
+
+    The code numba compiles in a process and the code every later process loads from its cache
+    differ in their last bits (measured: 55 of 64 of the study's trials end differently), so a
+    trial would depend on whether its job was the one that compiled the kernel. When the cache
+    lacks the kernel for these argument types, a child process compiles it into the cache
+    first, and this process loads it from there like every other.
+    """
+    if not dispatcher.overloads and not os.environ.get(COMPILING_CHILD):
+        signature = tuple(dispatcher.typeof_pyval(arg) for arg in args)
+        if not _in_cache(dispatcher, signature):
+            code = (f"import pickle, sys; from {dispatcher.py_func.__module__} import {dispatcher.__name__} as kernel; "
+                    "kernel.compile(pickle.loads(sys.stdin.buffer.read()))")
+            subprocess.run([sys.executable, "-c", code], input=pickle.dumps(signature), check=True,
+                           env={**os.environ, COMPILING_CHILD: "1"})
+    dispatcher(*args)
 
 
 def rhs(
