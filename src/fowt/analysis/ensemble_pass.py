@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
@@ -92,13 +92,11 @@ class Extreme:
     value: np.ndarray
     sample: np.ndarray
     channels: dict[str, np.ndarray]
-    _best: np.ndarray = field(repr=False)
 
     @classmethod
-    def empty(cls, n_trials: int, channels: Sequence[str], kind: str) -> Extreme:
-        fill = -np.inf if kind == "max" else np.inf
+    def empty(cls, n_trials: int, channels: Sequence[str]) -> Extreme:
         return cls(np.full(n_trials, np.nan), np.full(n_trials, -1, dtype=np.int64),
-                   {c: np.full(n_trials, np.nan) for c in channels}, np.full(n_trials, fill))
+                   {c: np.full(n_trials, np.nan) for c in channels})
 
     @property
     def valid(self) -> np.ndarray:
@@ -115,12 +113,11 @@ class Extreme:
         else:
             filled = np.where(finite, block, np.inf)
             local = np.argmin(filled, axis=1)
-        rows = np.arange(block.shape[0])
-        best = filled[rows, local]
-        better = best > self._best if kind == "max" else best < self._best
+        best = filled[np.arange(block.shape[0]), local]
+        with np.errstate(invalid="ignore"):  # NaN: no extreme yet, taken by the first test
+            better = best > self.value if kind == "max" else best < self.value
         take = np.flatnonzero(finite.any(axis=1) & ((self.sample < 0) | better))
         at = local[take]
-        self._best[take] = best[take]
         self.sample[take] = start + at
         self.value[take] = block[take, at]
         for channel, values in self.channels.items():
@@ -174,7 +171,7 @@ def summarize_ensemble(
                           itemsize=itemsize)
     bands = {name: TimeStatistics(np.empty((q.size, n_time)), np.empty(n_time), np.empty(n_time))
              for name in needs.band_variables}
-    extremes = {(name, kind): Extreme.empty(n_trials, needs.channels, kind)
+    extremes = {(name, kind): Extreme.empty(n_trials, needs.channels)
                 for name in needs.extreme_variables for kind in EXTREME_KINDS}
     pieces: dict[tuple[str, int], list[np.ndarray]] = {key: [] for key in needs.pooled}
     for sl in iter_blocks(n_time, length):

@@ -64,12 +64,12 @@ from scipy import stats
 
 from fowt.analysis import defaults
 from fowt.analysis.blocks import DEFAULT_BLOCK_BYTES, TIME_DIM, TRIAL_DIM, ensemble_variables
-from fowt.analysis.ensemble_pass import EnsembleSummary, Needs, summarize_ensemble
+from fowt.analysis.ensemble_pass import EXTREME_KINDS, EnsembleSummary, Needs, summarize_ensemble
 from fowt.analysis.resampling import fit_gev_weighted
 from fowt.errors import FowtInputError
 
 DEFAULT_RETURN_PERIODS = defaults.RETURN_PERIODS
-KINDS: tuple[str, ...] = ("max", "min")
+KINDS: tuple[str, ...] = EXTREME_KINDS
 LAYOUT = "v_max(trial), v_min(trial), v_time_of_max(trial), v_time_of_min(trial)"
 PARAMETERS: tuple[str, ...] = ("shape_c", "shape_xi", "loc", "scale")
 

@@ -121,12 +121,9 @@ def heave_pitch_needs(ensemble: xr.Dataset, a: str = "heave", b: str = "pitch", 
     return Needs(extreme_variables=extremes, channels=extremes, pooled=((a, stride), (b, stride)))
 
 
-def _summary(ensemble: xr.Dataset, summary: EnsembleSummary | None, max_block_bytes: int, a: str, b: str,
-             stride: int, mode: str = "threshold") -> EnsembleSummary:
-    if summary is not None:
-        return summary
-    return summarize_ensemble(ensemble, heave_pitch_needs(ensemble, a, b, stride=stride, mode=mode),
-                              max_block_bytes=max_block_bytes)
+def _summary(ensemble: xr.Dataset, summary: EnsembleSummary | None, needs: Needs,
+             max_block_bytes: int) -> EnsembleSummary:
+    return summary if summary is not None else summarize_ensemble(ensemble, needs, max_block_bytes=max_block_bytes)
 
 
 def _pooled_pairs(summary: EnsembleSummary, x: str, y: str, stride: int) -> tuple[np.ndarray, np.ndarray]:
@@ -157,7 +154,8 @@ def binned_scatter(
     stride = _int_at_least("stride", stride, 1)
     q = _percentiles(percentiles)
     _pair_names(ensemble, x, y)
-    xv, yv = _pooled_pairs(_summary(ensemble, summary, max_block_bytes, x, y, stride), x, y, stride)
+    summary = _summary(ensemble, summary, Needs(pooled=((x, stride), (y, stride))), max_block_bytes)
+    xv, yv = _pooled_pairs(summary, x, y, stride)
     if xv.size < 2:
         raise FowtInputError(f"heave-pitch: only {xv.size} finite ({x}, {y}) pairs; need at least 2")
     lo, hi = float(xv.min()), float(xv.max())
@@ -257,7 +255,7 @@ def conditional_pdfs(
     stride = _int_at_least("stride", stride, 1)
     q = _percentiles(percentiles)
     _pair_names(ensemble, a, b)
-    summary = _summary(ensemble, summary, max_block_bytes, a, b, stride, mode)
+    summary = _summary(ensemble, summary, heave_pitch_needs(ensemble, a, b, stride=stride, mode=mode), max_block_bytes)
     at_ext: dict[tuple[str, str], list[np.ndarray]] = {}
     if mode == "trial":
         for given, response in ((a, b), (b, a)):
