@@ -12,7 +12,8 @@ from fowt.errors import FowtInputError
 from fowt.inputs import seeds as sd
 from fowt.inputs import waves as wv
 from fowt.inputs.environment import Environment
-from fowt.inputs.wind import synthesize_hub_wind
+from fowt.inputs.standard import InputSpace, phases_from_normals
+from fowt.inputs.wind import hub_wind_from_normals, synthesize_hub_wind
 from fowt.model import integrate as integ
 from fowt.model import sea
 from fowt.model.limits import DIVERGED_MODES, TRAJECTORY_ENVELOPE
@@ -249,4 +250,40 @@ def simulate_trials(
         turbulence_class=environment.turbulence_class,
         **wv.sea_attributes(physics, environment.sea),
     )
+    return ds
+
+
+def input_space(physics: Physics, run: RunSettings) -> InputSpace:
+    """The standard-normal space of this physics' and time grid's trials (:mod:`fowt.inputs.standard`)."""
+    return InputSpace.of(run.n_steps + 1, physics.wave_components)
+
+
+def simulate_inputs(
+    inputs: np.ndarray,
+    *,
+    physics: Physics,
+    environment: Environment,
+    run: RunSettings,
+    rotor_table: RotorTable,
+    threads: int | None = None,
+    progress: bool = False,
+    diverged: str = "stop",
+) -> xr.Dataset:
+    """Trajectories of standard-normal inputs ``u = (z, w)``, (n_traj, dimension) (:mod:`fowt.inputs.standard`):
+    the wind from ``z`` as the synthesis makes it from its draws, the phases φ = 2π Φ(w), then
+    :func:`simulate_series` (the same kernel, batched). ``diverged`` as there."""
+    space = input_space(physics, run)
+    wind_normals, wave_normals = space.split(np.atleast_2d(inputs))
+    check_fits(wind_normals.shape[0], run)
+    wind = np.empty((wind_normals.shape[0], run.n_steps + 1))
+    for row, normals in enumerate(wind_normals):
+        wind[row] = hub_wind_from_normals(
+            environment.mean_wind_mps, run.n_steps + 1, run.dt_s, normals, model=environment.wind_model,
+            turbulence_class=environment.turbulence_class, hub_height_m=environment.hub_height_m,
+        )
+    waves = [wv.make_wave_field(physics, environment.sea, phases_from_normals(w)) for w in wave_normals]
+    ds = simulate_series(wind, waves, physics=physics, run=run, rotor_table=rotor_table, threads=threads,
+                         progress=progress, diverged=diverged)
+    ds.attrs.update(mean_wind_mps=environment.mean_wind_mps, wind_model=environment.wind_model,
+                    turbulence_class=environment.turbulence_class, **wv.sea_attributes(physics, environment.sea))
     return ds

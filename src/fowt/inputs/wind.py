@@ -175,6 +175,11 @@ def _coefficient_amplitudes(
     return amplitude
 
 
+def wind_normal_count(n_samples: int) -> int:
+    """How many standard normals one record of ``n_samples`` draws: 4 (N // 2) (module docstring)."""
+    return len(COMPONENTS) * 2 * (_count("n_samples", n_samples, 2) // 2)
+
+
 def synthesize_components(
     mean_speed_mps: float,
     n_samples: int,
@@ -190,15 +195,37 @@ def synthesize_components(
     the rescaling and the draw order from ``rng``.
     """
     n_samples = _count("n_samples", n_samples, 2)
-    dt_s = _positive("dt_s", dt_s, "seconds")
     if not isinstance(rng, np.random.Generator):
         raise FowtInputError(f"rng: {type(rng).__name__} is not allowed; use a numpy.random.Generator")
+    normals = rng.standard_normal(wind_normal_count(n_samples))
+    return components_from_normals(mean_speed_mps, n_samples, dt_s, normals, model, turbulence_class, hub_height_m)
+
+
+def components_from_normals(
+    mean_speed_mps: float,
+    n_samples: int,
+    dt_s: float,
+    normals: np.ndarray,
+    model: str = "IECVKM",
+    turbulence_class: str = "B",
+    hub_height_m: float = 90.0,
+) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`synthesize_components` from its standard normals, given in the draw order of the module
+    docstring (:func:`wind_normal_count` of them): a record as a deterministic function of them."""
+    n_samples = _count("n_samples", n_samples, 2)
+    dt_s = _positive("dt_s", dt_s, "seconds")
     parameters = turbulence_parameters(mean_speed_mps, model, turbulence_class, hub_height_m)
     n_bins = n_samples // 2
+    normals = np.asarray(normals, dtype=np.float64)
+    if normals.shape != (wind_normal_count(n_samples),):
+        raise FowtInputError(
+            f"wind normals: shape {normals.shape} is not allowed; a record of {n_samples} samples takes "
+            f"{wind_normal_count(n_samples)}"
+        )
+    normals = normals.reshape(len(COMPONENTS), 2, n_bins)
     amplitude = _coefficient_amplitudes(
         float(mean_speed_mps), n_samples, dt_s, model, turbulence_class, float(hub_height_m)
     )
-    normals = rng.standard_normal((len(COMPONENTS), 2, n_bins))
     coefficients = np.zeros((len(COMPONENTS), n_bins + 1), dtype=complex)
     coefficients.real[:, 1:] = amplitude * normals[:, 0]
     coefficients.imag[:, 1:] = amplitude * normals[:, 1]
@@ -229,6 +256,20 @@ def synthesize_hub_wind(
     Its mean is V + σ_v²/(2V) + O(σ⁴/V³), slightly above V, as TurbSim's HorSpd is.
     """
     u, v = synthesize_components(mean_speed_mps, n_samples, dt_s, rng, model, turbulence_class, hub_height_m)
+    return np.hypot(float(mean_speed_mps) + u, v)
+
+
+def hub_wind_from_normals(
+    mean_speed_mps: float,
+    n_samples: int,
+    dt_s: float,
+    normals: np.ndarray,
+    model: str = "IECVKM",
+    turbulence_class: str = "B",
+    hub_height_m: float = 90.0,
+) -> np.ndarray:
+    """:func:`synthesize_hub_wind` from the record's standard normals (:func:`components_from_normals`)."""
+    u, v = components_from_normals(mean_speed_mps, n_samples, dt_s, normals, model, turbulence_class, hub_height_m)
     return np.hypot(float(mean_speed_mps) + u, v)
 
 
