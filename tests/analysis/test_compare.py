@@ -277,6 +277,30 @@ def test_the_paired_interval_of_a_return_level_covers_the_true_difference():
     assert covered >= 10
 
 
+def test_gev_findings_do_not_depend_on_the_units_of_the_extremes():
+    n, periods = 300, (100.0,)
+    base = motions(n_trials=n, n_time=4, seed=3)
+    rng = np.random.default_rng(8)
+    # maxima of the size of tendon tensions in N (SciPy's default-start fit gave ξ ≈ 9 on such values)
+    maxima = {"a": rng.gumbel(5.0e5, 6.0e4, size=n), "b": rng.gumbel(5.2e5, 6.5e4, size=n)}
+    rows = {}
+    for factor in (1.0, 1e-5):
+        stores = {k: xr.Dataset({"surge_max": ("trial", factor * v, {"units": "m"})},
+                                coords={"trial": base["trial"].values}) for k, v in maxima.items()}
+        table = findings(compare_studies(study("a", base, complete=False, extremes=stores["a"]),
+                                         study("b", base, complete=False, extremes=stores["b"]),
+                                         return_periods=periods, n_boot=100, stride=1))
+        rows[factor] = (table.loc["surge.max.shape_xi"], table.loc["surge.max.return_level_100"])
+    columns = ("baseline", "baseline_low", "baseline_high", "other", "other_low", "other_high", "difference",
+               "difference_low", "difference_high")
+    (xi, level), (xi_scaled, level_scaled) = rows[1.0], rows[1e-5]
+    assert abs(xi["baseline"]) < 0.3 and xi["baseline_low"] < xi["baseline"] < xi["baseline_high"]
+    for column in columns:
+        assert xi_scaled[column] == pytest.approx(xi[column], abs=1e-6), column
+        assert level_scaled[column] == pytest.approx(1e-5 * level[column], rel=1e-6), column
+    assert "did not converge" not in xi["statistic"]
+
+
 def test_unpaired_studies_are_refused_by_compare_studies():
     a = motions()
     other_seeds = a.assign_coords(wind_seed=("trial", np.arange(200, dtype=np.uint64)))

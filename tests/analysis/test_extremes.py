@@ -168,3 +168,22 @@ def test_summary_fits_each_variable_and_notes_what_cannot_be_fitted(tmp_path):
     out = event_figures.plot_gev(summary.extremes["surge_max"].values, summary.fits[("surge", "max")],
                                  str(tmp_path / "gev.png"), variable="surge", units="m")
     assert (tmp_path / "gev.png").stat().st_size > 1000 and out.endswith("gev.png")
+
+
+def test_the_table_rows_say_when_bootstrap_refits_did_not_converge(monkeypatch, caplog):
+    fitted = extremes.fit_gev_weighted
+
+    def two_fail(x, weights, start):  # the first two resamples' refits do not converge (the point fit is one row)
+        params = fitted(x, weights, start)
+        if weights.shape[0] > 1:
+            params[:2] = np.nan
+        return params
+
+    monkeypatch.setattr(extremes, "fit_gev_weighted", two_fail)
+    with caplog.at_level("WARNING", logger="fowt.analysis.extremes"):
+        summary = extremes.summarize_extremes(ensemble(60, 50), ["surge"], n_boot=20)
+    gev = summary.gev.set_index(["variable", "kind"])
+    expected = "bootstrap: 2 of 20 refits did not converge and are left out of the intervals"
+    assert list(gev["note"]) == [expected, expected] and list(gev["n_boot_ok"]) == [18, 18]
+    assert sorted(r.getMessage() for r in caplog.records) == [
+        f"GEV fit of the surge {kind} (60 values): {expected}" for kind in ("max", "min")]

@@ -111,6 +111,27 @@ def test_loads_product_has_the_dels_their_density_and_return_levels(results_dir)
     assert {"rl_10", "rl_100", "rl_1000"} <= set(table.columns)
 
 
+def test_the_dels_gev_does_not_depend_on_the_load_unit():
+    # tension-like signals in N: DELs of some 1e5 N, where SciPy's default-start fit gave ξ ≈ 9
+    rng = np.random.default_rng(21)
+    n_trials, n_time = 80, 400
+    signal = np.cumsum(rng.standard_normal((n_trials, n_time)), axis=1) * rng.uniform(0.5, 1.5, (n_trials, 1))
+    tables = {}
+    for unit, factor in (("N", 1.0e4), ("MN", 1.0e-2)):
+        tension = factor * (signal + 50.0)  # about 5e5 N
+        ds = xr.Dataset({"line_tension": (("trial", "time"), tension, {"units": unit})},
+                        coords={"trial": np.arange(n_trials), "time": np.arange(n_time) * 0.25})
+        _, table = loads.summarize_loads(ds, ["line_tension"], wohler_exponent=4.0, reference_cycles=100.0,
+                                         n_boot=100)
+        tables[unit] = table.iloc[0]
+    newton, mega = tables["N"], tables["MN"]
+    assert abs(newton["shape_xi"]) < 0.5 and newton["note"] == "" and newton["n_boot_ok"] == 100
+    assert newton["rl_100_low"] < newton["rl_100"] < newton["rl_100_high"]
+    assert mega["shape_xi"] == pytest.approx(newton["shape_xi"], abs=1e-6)
+    for column in ("loc", "scale", "rl_100", "rl_100_low", "rl_100_high", "rl_1000"):
+        assert mega[column] == pytest.approx(1e-6 * newton[column], rel=1e-6), column
+
+
 def test_export_reads_back_with_pcrunch(results_dir, tmp_path):
     pcrunch = pytest.importorskip("pCrunch")
     from fowt.cli import main

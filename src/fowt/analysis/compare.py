@@ -24,6 +24,7 @@ changes or reverses; docs/comparison.md). Compute only: the figures are in
 
 from __future__ import annotations
 
+import logging
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -38,6 +39,8 @@ from fowt.analysis.criteria import CATEGORIES
 from fowt.analysis.extremes import fit_gev, return_level
 from fowt.analysis.resampling import fit_gev_weighted, pair_sums, pooled_r, resampled_percentiles
 from fowt.errors import FowtInputError
+
+logger = logging.getLogger(__name__)
 
 #: The channels compared by default: the paper's band figures.
 CHANNELS = ("surge", "surge_velocity", "heave", "heave_velocity", "pitch", "pitch_rate", "rotor_speed")
@@ -367,18 +370,20 @@ def _heave_pitch_findings(thinned: Mapping[str, tuple[np.ndarray, np.ndarray]], 
 
 def _gev_draws(sample: np.ndarray, kind: str, counts: np.ndarray,
                periods: np.ndarray) -> tuple[dict[str, Any], np.ndarray, np.ndarray]:
-    """The fit of a sample (``fit_gev``, refined to the likelihood's maximum) and, per resample, ξ and
-    the return levels (resample × period), on the original scale."""
+    """The fit of a sample (``fit_gev``, the likelihood's maximum) and, per resample, ξ and the return
+    levels (resample × period), on the original scale; ``n_failed``: the resamples whose refit did not
+    converge (NaN, left out of the intervals).
+
+    Both the fit and the refits are made on the standardised sample (:func:`fit_gev`,
+    :func:`fowt.analysis.resampling.fit_gev_weighted`), so they do not depend on the units or origin."""
     sign = 1.0 if kind == "max" else -1.0
     fit = fit_gev(sample, n_boot=0, return_periods=periods, kind=kind)
     start = (fit["shape_c"], sign * fit["loc"], fit["scale"])
-    refined = fit_gev_weighted(sign * sample, np.ones((1, sample.size)), start)[0]
-    if np.isfinite(refined).all():
-        start = tuple(float(v) for v in refined)
     params = fit_gev_weighted(sign * sample, counts, start)
     with np.errstate(invalid="ignore"):
         levels = sign * return_level(params[:, :1], params[:, 1:2], params[:, 2:], periods[None, :])
-    point = {"shape_xi": -start[0], "levels": sign * return_level(*start, periods)}
+    n_failed = int((~np.isfinite(params).all(axis=1)).sum())
+    point = {"shape_xi": -start[0], "levels": sign * return_level(*start, periods), "n_failed": n_failed}
     return point, -params[:, 0], levels
 
 
@@ -427,6 +432,12 @@ def _extreme_rows(variable: str, kind: str, samples: list[np.ndarray], units: st
     except FowtInputError:
         return rows, None  # a sample without spread has no GEV (e.g. blade pitch at its limit)
     gev = f"GEV maximum likelihood; {paired}, both refitted on each resample"
+    failed = [(name, fit[0]["n_failed"]) for name, fit in zip(design.names, fits) if fit[0]["n_failed"]]
+    if failed:
+        said = ", ".join(f"{n} in study {name}" for name, n in failed)
+        gev += f"; refits that did not converge are left out: {said}"
+        logger.warning("compare: GEV of the %s %s: %s of %d bootstrap refits did not converge", words, word, said,
+                       design.n_boot)
     xi = _Spec(f"{prefix}.shape_xi", "extremes", f"GEV shape \u03be of the per-trial {word} of {words}", "1",
                gev, signed=True, scale_basis="1")
     rows.append(_paired_row(xi, (fits[0][0]["shape_xi"], fits[1][0]["shape_xi"]), (fits[0][1], fits[1][1]), 1.0,

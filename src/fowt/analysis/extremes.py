@@ -31,8 +31,11 @@ Co-occurrence (:func:`cooccurrence`; pCrunch's "extreme event table")
 
 GEV fits (:func:`fit_gev`)
     Maximum-likelihood fit of ``scipy.stats.genextreme`` to a sample of per-trial maxima (or of
-    minima, as ``-max(-x)``), non-parametric bootstrap confidence intervals (resample the trials
-    with replacement, refit, percentile interval) and "once in N trials" return levels: the
+    minima, as ``-max(-x)``), made on the standardised sample (median 0, standard deviation 1) from
+    its probability-weighted-moment estimate and mapped back, so the fit does not depend on the
+    units or origin of the data; non-parametric bootstrap confidence intervals (resample the trials
+    with replacement, refit in the same standardised space, percentile interval; refits that do not
+    converge are counted in the row's ``note``) and "once in N trials" return levels: the
     level a single trial's maximum exceeds with probability 1/N, ``genextreme.isf(1/N, ...)``
     (for minima: the level a trial's minimum falls below with probability 1/N). The shape is
     reported in both conventions: ``shape_c`` is SciPy's (and pyextremes') ``c``, ``shape_xi =
@@ -51,8 +54,8 @@ reductions (:func:`extremes_needs`). Results do not depend on the block size.
 
 from __future__ import annotations
 
+import logging
 import math
-import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -65,13 +68,15 @@ from scipy import stats
 from fowt.analysis import defaults
 from fowt.analysis.blocks import DEFAULT_BLOCK_BYTES, TIME_DIM, TRIAL_DIM, ensemble_variables
 from fowt.analysis.ensemble_pass import EXTREME_KINDS, EnsembleSummary, Needs, summarize_ensemble
-from fowt.analysis.resampling import fit_gev_weighted
+from fowt.analysis.resampling import fit_gev_weighted, standardisation
 from fowt.errors import FowtInputError
 
 DEFAULT_RETURN_PERIODS = defaults.RETURN_PERIODS
 KINDS: tuple[str, ...] = EXTREME_KINDS
 LAYOUT = "v_max(trial), v_min(trial), v_time_of_max(trial), v_time_of_min(trial)"
 PARAMETERS: tuple[str, ...] = ("shape_c", "shape_xi", "loc", "scale")
+
+logger = logging.getLogger(__name__)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -215,11 +220,48 @@ def _check_periods(return_periods: Sequence[float]) -> np.ndarray:
     return periods
 
 
+def _pwm_start(z: np.ndarray) -> tuple[float, float, float]:
+    """Probability-weighted-moment estimates (c, loc, scale) of a (standardised) sample: the fit's start.
+
+    Hosking, Wallis & Wood (1985): from the sample L-moments l1, l2 and L-skewness t3 = l3/l2,
+    c ≈ 7.8590 ζ + 2.9554 ζ² with ζ = 2/(3 + t3) − ln 2/ln 3, scale = l2 c / ((1 − 2^−c) Γ(1 + c)),
+    loc = l1 − scale (1 − Γ(1 + c))/c (the Gumbel limits at c = 0). The formula holds for |c| ≲ 0.5,
+    so c is clipped there, then halved until every value lies inside the start's support (c = 0
+    has no bound), where the log-likelihood is finite.
+    """
+    ordered = np.sort(z)
+    n = ordered.size
+    rank = np.arange(n, dtype=np.float64)
+    b0 = ordered.mean()
+    b1 = np.sum(rank / (n - 1) * ordered) / n
+    b2 = np.sum(rank * (rank - 1) / ((n - 1) * (n - 2)) * ordered) / n
+    l1, l2, l3 = b0, 2 * b1 - b0, 6 * b2 - 6 * b1 + b0
+    zeta = 2.0 / (3.0 + l3 / l2) - math.log(2.0) / math.log(3.0)
+    c = float(np.clip(7.8590 * zeta + 2.9554 * zeta**2, -0.5, 0.5))
+    while abs(c) >= 1e-8:
+        gamma = math.gamma(1.0 + c)
+        scale = l2 * c / ((1.0 - 2.0**-c) * gamma)
+        loc = l1 - scale * (1.0 - gamma) / c
+        if np.all(1.0 - c * (ordered[[0, -1]] - loc) / scale > 0):
+            return c, float(loc), float(scale)
+        c /= 2.0
+    scale = l2 / math.log(2.0)
+    return 0.0, float(l1 - np.euler_gamma * scale), float(scale)
+
+
 def _mle(x: np.ndarray) -> tuple[float, float, float]:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        c, loc, scale = stats.genextreme.fit(x)
-    return float(c), float(loc), float(scale)
+    """The maximum-likelihood (c, loc, scale) of ``x``: made on z = (x − m)/s (median, standard
+    deviation) from :func:`_pwm_start`, refined by Newton's method to the likelihood's maximum
+    (:func:`fowt.analysis.resampling.fit_gev_weighted`) and mapped back, loc = m + s·loc_z,
+    scale = s·scale_z, c unchanged. So it does not depend on the units or the origin of x."""
+    centre, spread = standardisation(x)
+    c, loc_z, scale_z = _pwm_start((x - centre) / spread)
+    start = (c, centre + spread * loc_z, spread * scale_z)
+    fitted = fit_gev_weighted(x, np.ones((1, x.size)), start)[0]
+    if not np.isfinite(fitted).all():
+        raise FowtInputError(f"gev: the likelihood has no regular maximum (moment estimate shape_xi = {0.0 - c:.3g}; "
+                             "toward shape_xi <= -1 it grows without bound); the sample cannot be fitted")
+    return float(fitted[0]), float(fitted[1]), float(fitted[2])
 
 
 def return_level(c: float, loc: float, scale: float, period: float | np.ndarray) -> np.ndarray:
@@ -235,23 +277,39 @@ def fit_gev(
     return_periods: Sequence[float] = defaults.RETURN_PERIODS,
     confidence: float = defaults.CONFIDENCE,
     kind: str = "max",
+    label: str = "sample",
 ) -> dict[str, Any]:
-    """MLE GEV fit of per-trial extremes, with bootstrap CIs and return levels.
+    """Maximum-likelihood GEV fit of per-trial extremes, with bootstrap CIs and return levels.
+
+    The model is SciPy's ``genextreme``: log f(x) = −log σ + (1/c − 1) log(1 − c z) − (1 − c z)^(1/c),
+    z = (x − loc)/σ, shape c = −ξ (the Gumbel limit at c = 0); the once-in-N level is
+    loc + σ (1 − (−log(1 − 1/N))^c)/c.
+
+    Unit-invariant: the fit is made on the standardised sample z = (x − m)/s (m the median, s the
+    standard deviation), started from its probability-weighted-moment estimate (:func:`_pwm_start`),
+    refined by Newton's method to the likelihood's maximum and mapped back: loc = m + s·loc_z,
+    σ = s·σ_z, c unchanged, so the return levels transform with loc and σ. A sample a·x + b (a > 0)
+    gives the same ξ and the transformed loc, scale, return levels and intervals, whatever its units
+    and origin. A sample whose likelihood has no maximum (it grows without bound toward ξ ≤ −1, as
+    for some short, sharply bounded samples) raises :class:`FowtInputError`.
 
     ``kind="min"`` fits the minima as maxima of ``-x`` and reports everything back on the
     original scale: ``loc`` and the return levels are negated (a level the minimum falls *below*
     once in N trials), ``shape_*`` and ``scale`` are those of ``-x``.
 
     The bootstrap resamples the sample with replacement ``n_boot`` times (``numpy`` generator
-    seeded with ``seed``), refits every resample at once to its likelihood's maximum
-    (:func:`fowt.analysis.resampling.fit_gev_weighted`, from the full-sample estimate) and takes
-    the ``(1 ± confidence)/2`` percentiles. Refits that do not converge are dropped
-    (``n_boot_ok`` counts the good ones). ``n_boot=0`` skips the bootstrap (CIs are NaN).
+    seeded with ``seed``), refits every resample at once to its likelihood's maximum in the same
+    standardised space (:func:`fowt.analysis.resampling.fit_gev_weighted`, from the full-sample
+    estimate) and takes the ``(1 ± confidence)/2`` percentiles. Refits that do not converge are
+    left out (``n_boot_ok`` counts the rest); ``note`` then says how many, and a warning is logged
+    naming ``label``. An interval of zero width (refits collapsed onto one value, which data with
+    spread cannot give) is NaN instead, and ``note`` says so. ``n_boot=0`` skips the bootstrap
+    (CIs are NaN).
 
     Returns a dict with ``kind``, ``n``, ``shape_c``, ``shape_xi``, ``loc``, ``scale``,
     ``loglik``, ``ci`` (``{parameter: (low, high)}``), ``return_periods`` (list),
     ``return_levels`` (``{N: level}``), ``return_level_ci`` (``{N: (low, high)}``),
-    ``confidence``, ``n_boot``, ``n_boot_ok``, ``seed``.
+    ``confidence``, ``n_boot``, ``n_boot_ok``, ``seed`` and ``note`` (empty when all is well).
     """
     if kind not in KINDS:
         raise FowtInputError(f"gev kind: {kind!r} is not allowed; use 'max' or 'min'")
@@ -272,27 +330,37 @@ def fit_gev(
     for b in range(int(n_boot)):
         counts[b] = np.bincount(rng.integers(0, x.size, x.size), minlength=x.size)
     boot = fit_gev_weighted(x, counts, (c, loc, scale))
-    ok = np.all(np.isfinite(boot), axis=1) & (boot[:, 2] > 0) if n_boot else np.zeros(0, dtype=bool)
-    boot = boot[ok]
+    boot = boot[np.isfinite(boot).all(axis=1)]
+    boot_levels = return_level(boot[:, :1], boot[:, 1:2], boot[:, 2:], periods[None, :])
     lo_q, hi_q = 50.0 * (1.0 - confidence), 50.0 * (1.0 + confidence)
+    collapsed: list[str] = []
 
-    def interval(samples: np.ndarray) -> tuple[float, float]:
-        if samples.size == 0:
+    def interval(name: str, samples: np.ndarray) -> tuple[float, float]:
+        if samples.size < 2:
             return (math.nan, math.nan)
         low, high = np.percentile(samples, [lo_q, hi_q])
+        if low == high:
+            collapsed.append(name)
+            return (math.nan, math.nan)
         return (float(low), float(high))
 
-    if boot.size:
-        boot_levels = np.stack([return_level(*row, periods) for row in boot])
-    else:
-        boot_levels = np.empty((0, periods.size))
     ci = {
-        "shape_c": interval(boot[:, 0]),
-        "shape_xi": interval(-boot[:, 0]),
-        "loc": interval(sign * boot[:, 1]),
-        "scale": interval(boot[:, 2]),
+        "shape_c": interval("shape_c", boot[:, 0]),
+        "shape_xi": interval("shape_xi", -boot[:, 0]),
+        "loc": interval("loc", sign * boot[:, 1]),
+        "scale": interval("scale", boot[:, 2]),
     }
-    level_ci = {float(p): interval(sign * boot_levels[:, i]) for i, p in enumerate(periods)}
+    level_ci = {float(p): interval(f"rl_{p:g}", sign * boot_levels[:, i]) for i, p in enumerate(periods)}
+    notes = []
+    if boot.shape[0] < n_boot:
+        notes.append(f"bootstrap: {n_boot - boot.shape[0]} of {n_boot} refits did not converge and are left out "
+                     "of the intervals")
+    if collapsed:
+        notes.append(f"bootstrap: the refits collapsed onto one value of {', '.join(collapsed)}, whose intervals "
+                     "are NaN")
+    note = "; ".join(notes)
+    if note:
+        logger.warning("GEV fit of the %s %s (%d values): %s", label, kind, x.size, note)
     return {
         "kind": kind,
         "n": int(x.size),
@@ -309,6 +377,7 @@ def fit_gev(
         "n_boot": int(n_boot),
         "n_boot_ok": int(boot.shape[0]),
         "seed": int(seed),
+        "note": note,
     }
 
 
@@ -321,7 +390,7 @@ def gev_pdf(fit: Mapping[str, Any], x: np.ndarray) -> np.ndarray:
 
 
 def gev_row(variable: str, fit: Mapping[str, Any], units: str | None = None) -> dict[str, Any]:
-    """A flat table row of a :func:`fit_gev` result (``rl_<N>`` / ``rl_<N>_low`` / ``rl_<N>_high``)."""
+    """A flat table row of a :func:`fit_gev` result (``rl_<N>``, ``rl_<N>_low``, ``rl_<N>_high``; its ``note``)."""
     row: dict[str, Any] = {"variable": variable, "kind": fit["kind"], "units": units or "", "n": fit["n"]}
     for p in PARAMETERS:
         row[p] = fit[p]
@@ -331,7 +400,8 @@ def gev_row(variable: str, fit: Mapping[str, Any], units: str | None = None) -> 
         tag = f"rl_{period:g}"
         row[tag] = fit["return_levels"][period]
         row[f"{tag}_low"], row[f"{tag}_high"] = fit["return_level_ci"][period]
-    row.update(confidence=fit["confidence"], n_boot=fit["n_boot"], n_boot_ok=fit["n_boot_ok"], seed=fit["seed"])
+    row.update(confidence=fit["confidence"], n_boot=fit["n_boot"], n_boot_ok=fit["n_boot_ok"], seed=fit["seed"],
+               note=fit["note"])
     return row
 
 
@@ -381,13 +451,13 @@ def summarize_extremes(
             sample = extremes[f"{name}_{kind}"].values
             try:
                 fit = fit_gev(sample, n_boot, seed + 1000 * i + (kind == "min"), return_periods=return_periods,
-                              confidence=confidence, kind=kind)
+                              confidence=confidence, kind=kind, label=name)
             except FowtInputError as error:
                 rows.append({"variable": name, "kind": kind, "units": ensemble[name].attrs.get("units", ""),
                              "n": int(np.isfinite(sample).sum()), "note": str(error)})
                 continue
             fits[(name, kind)] = fit
-            rows.append({**gev_row(name, fit, ensemble[name].attrs.get("units")), "note": ""})
+            rows.append(gev_row(name, fit, ensemble[name].attrs.get("units")))
     return ExtremesSummary(extremes=extremes, cooccurrence=table, gev=pd.DataFrame(rows), fits=fits)
 
 

@@ -212,8 +212,9 @@ def summarize_loads(
     """The loads product: :func:`damage_equivalent_loads` plus, per channel, the DELs' histogram
     density (``<channel>_del_density`` over ``bin``, edges ``<channel>_del_edges``, in the inverse
     of the load's unit), and the table of GEV fits of the per-trial DELs with "once in N trials"
-    return levels (:func:`fowt.analysis.extremes.fit_gev`, one row per channel; the reason in
-    ``note`` where no fit is possible)."""
+    return levels (:func:`fowt.analysis.extremes.fit_gev`, made on standardised DELs, so the same
+    whatever the load's unit; one row per channel, with the reason in ``note`` where no fit is
+    possible or bootstrap refits did not converge)."""
     from fowt.analysis.distributions import histogram_density
     from fowt.analysis.extremes import fit_gev, gev_row
     from fowt.variables import inverse_units
@@ -231,12 +232,13 @@ def summarize_loads(
         ds[f"{name}_del_edges"] = xr.DataArray(edges, dims=("edge",), attrs={
             "units": units, "long_name": f"{var.attrs['long_name']} (histogram bin edges)", "source_variable": name})
         try:
-            fit = fit_gev(finite, n_boot, seed + i, return_periods=return_periods, confidence=confidence)
+            fit = fit_gev(finite, n_boot, seed + i, return_periods=return_periods, confidence=confidence,
+                          label=f"{name}_del")
         except FowtInputError as error:
             rows.append({"variable": f"{name}_del", "kind": "max", "units": units, "n": int(finite.size),
                          "note": str(error)})
             continue
-        rows.append({**gev_row(f"{name}_del", fit, units), "note": ""})
+        rows.append(gev_row(f"{name}_del", fit, units))
     return ds, pd.DataFrame(rows)
 
 

@@ -9,9 +9,11 @@ resampled arrays:
 - :func:`pair_sums` and :func:`pooled_r`: Pearson's r of pooled pairs for any resample of the
   trials (``counts @ pair_sums(x, y)``);
 - :func:`fit_gev_weighted`: the maximum-likelihood GEV fit (SciPy's ``genextreme``, shape ``c``)
-  of every resample, all at once.
+  of every resample, all at once, made on the standardised sample (:func:`standardisation`) so
+  that it does not depend on the units or origin of the data.
 
-Used by :mod:`fowt.analysis.compare` for its paired bootstrap.
+Used by :mod:`fowt.analysis.compare` for its paired bootstrap and by
+:func:`fowt.analysis.extremes.fit_gev`.
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+
+from fowt.errors import FowtInputError
 
 
 def resampled_percentiles(values: np.ndarray, counts: np.ndarray, percentiles: Sequence[float]) -> np.ndarray:
@@ -125,47 +129,117 @@ def gev_gradient(x: np.ndarray, weights: np.ndarray, theta: np.ndarray) -> np.nd
         return _weighted_sums([d_c, pull / scale, pull * z - 1.0], weights)
 
 
-def _hessian(x: np.ndarray, weights: np.ndarray, theta: np.ndarray, steps: np.ndarray) -> np.ndarray:
-    """The log-likelihood's Hessian in (c, loc, log σ) per row: forward differences of the analytic gradient."""
-    gradient = gev_gradient(x, weights, theta)
-    columns = [(gev_gradient(x, weights, theta + np.eye(3)[k] * steps[k]) - gradient) / steps[k] for k in range(3)]
-    hessian = np.stack(columns, axis=2)
-    return (hessian + np.swapaxes(hessian, 1, 2)) / 2
+def _hessian(x: np.ndarray, weights: np.ndarray, theta: np.ndarray, gradient: np.ndarray, step: float) -> np.ndarray:
+    """The log-likelihood's Hessian in (c, loc, log σ) per row, given its ``gradient`` there.
+
+    The (loc, log σ) block is analytic: with pull = (1 − c − u)/y and its slope
+    D = ∂pull/∂z = (u/y + c·pull)/y, ∂²/∂loc² = −D/σ², ∂²/∂loc∂log σ = −(z D + pull)/σ,
+    ∂²/∂(log σ)² = −z (z D + pull), each summed with the weights. The c row and column (whose
+    closed forms need series near c = 0) are a forward difference of the analytic gradient in c.
+    """
+    c, scale, z, y, _, u = _gev_terms(x, theta)
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        pull = (1.0 - c - u) / y
+        slope = (u / y + c * pull) / y
+        spread = z * slope + pull
+        block = _weighted_sums([-slope / scale**2, -spread / scale, -z * spread], weights)
+    shifted = theta.copy()
+    shifted[:, 0] += step
+    along_c = (gev_gradient(x, weights, shifted) - gradient) / step
+    hessian = np.empty((theta.shape[0], 3, 3))
+    hessian[:, 0, :] = along_c
+    hessian[:, 1:, 0] = along_c[:, 1:]
+    hessian[:, 1, 1], hessian[:, 1, 2], hessian[:, 2, 2] = block[:, 0], block[:, 1], block[:, 2]
+    hessian[:, 2, 1] = block[:, 1]
+    return hessian
+
+
+def standardisation(x: np.ndarray) -> tuple[float, float]:
+    """The centre m (the median) and spread s (the standard deviation) of ``x``: z = (x − m)/s is unit-free.
+
+    Both move with the data (a·x + b, a > 0, has a·m + b and a·s), so a fit made on z, mapped back,
+    does not depend on the units or the origin of x.
+    """
+    return float(np.median(x)), float(np.std(x))
+
+
+#: The largest Newton step, per coordinate of the standardised (c, loc, log σ): the full sample's
+#: fit is O(1/√n) from a resample's, and a longer step leaves the region where the likelihood is
+#: near its quadratic model (and may cross into ξ <= −1, where it has no maximum).
+_MAX_STEP = 0.5
+#: Forward-difference step in c of the Hessian (standardised coordinates are of order 1).
+_HESSIAN_STEP = 1e-6
 
 
 def fit_gev_weighted(x: np.ndarray, weights: np.ndarray, start: tuple[float, float, float], *,
-                     max_iterations: int = 100, tolerance: float = 1e-7) -> np.ndarray:
+                     max_iterations: int = 60, tolerance: float = 1e-9) -> np.ndarray:
     """Maximum-likelihood GEV parameters (c, loc, scale) for each row of ``weights`` (counts of a resample).
 
-    All rows at once from ``start`` (the full sample's fit), by Newton steps on (c, loc, log σ)
-    with the Hessian of the full sample at ``start`` kept fixed (a chord method: a resample's
-    likelihood differs from the full sample's by O(1/√n), so the steps shrink geometrically and
-    each costs one gradient), halved while they lower the log-likelihood. Rows that do not
-    converge (steps above ``tolerance``, relative to the scale for loc) are NaN.
+    Made on the standardised sample z = (x − m)/s (:func:`standardisation`): each row maximises
+    ℓ(c, μ, log σ) = Σ_i w_i [−log σ + (1 − c) L_i − exp(L_i)], L_i = log(1 − c (z_i − μ)/σ)/c, and
+    the result is mapped back, loc = m + s·μ, scale = s·σ, c unchanged. So a·x + b (a > 0) gives the
+    same c and the transformed loc and scale, whatever the units and origin of x.
+
+    All rows at once from ``start`` (on the scale of x, e.g. the full sample's fit) by Newton steps
+    on (c, μ, log σ), each row with its own Hessian (:func:`_hessian`). Where a Hessian is not
+    negative definite, the magnitudes of its eigenvalues are used, which still gives an ascent
+    direction. Steps are capped at ``_MAX_STEP`` per coordinate and halved while they lower the
+    log-likelihood. A row has converged when its Hessian is negative definite and its Newton step
+    is below ``tolerance`` in every coordinate: a maximum, located to that precision. A row that reaches c ≥ 1 (ξ ≤ −1) stops there: the likelihood grows without bound as
+    the upper end point nears the sample's maximum, so it has no maximum. Rows that stop, do not
+    converge within ``max_iterations`` or whose likelihood no halved step raises are NaN.
     """
     weights = np.asarray(weights, dtype=np.float64)
-    n_rows, n = weights.shape
+    n_rows = weights.shape[0]
     if n_rows == 0:
         return np.empty((0, 3))
-    theta = np.tile([start[0], start[1], math.log(start[2])], (n_rows, 1))
-    units = np.array([1.0, start[2], 1.0])
-    uniform = np.full((1, n), weights.sum() / (n_rows * n))
-    inverse = np.linalg.inv(_hessian(x, uniform, theta[:1], 1e-6 * units)[0])
-    current = gev_loglik(x, weights, theta)
-    active, done = np.ones(n_rows, dtype=bool), np.zeros(n_rows, dtype=bool)
+    centre, spread = standardisation(x)
+    if not spread > 0:
+        raise FowtInputError("gev: every value of the sample is the same; a GEV fit needs spread")
+    z = (np.asarray(x, dtype=np.float64) - centre) / spread
+    theta = np.tile([start[0], (start[1] - centre) / spread, math.log(start[2] / spread)], (n_rows, 1))
+    current = gev_loglik(z, weights, theta)
+    active = np.isfinite(current)
+    converged = np.zeros(n_rows, dtype=bool)
     for _ in range(max_iterations):
         index = np.flatnonzero(active)
         if index.size == 0:
             break
-        step = -gev_gradient(x, weights[index], theta[index]) @ inverse.T
-        theta[index], current[index], stuck = _halving(x, weights[index], theta[index], step, current[index])
-        finished = stuck | (np.abs(step) / units < tolerance).all(axis=1)
-        done[index[finished]] = True
-        active[index[finished]] = False
+        step, at_maximum = _newton_steps(z, weights[index], theta[index])
+        # at c >= 1 (ξ <= −1) the likelihood grows without bound toward the upper end point: no maximum there
+        lost = (theta[index, 0] >= 1.0) | ~np.isfinite(step).all(axis=1)
+        final = ~lost & at_maximum & (np.abs(step) < tolerance).all(axis=1)
+        theta[index[final]] += step[final]  # Newton's quadratic convergence: the last, tiny step is exact enough
+        converged[index[final]] = True
+        active[index[final | lost]] = False
+        moving = ~final & ~lost
+        rows = index[moving]
+        theta[rows], current[rows], stuck = _halving(z, weights[rows], theta[rows], step[moving], current[rows])
+        active[rows[stuck]] = False
     params = theta.copy()
-    params[:, 2] = np.exp(params[:, 2])
-    params[~done] = np.nan
+    params[:, 1] = centre + spread * params[:, 1]
+    params[:, 2] = spread * np.exp(params[:, 2])
+    params[~converged] = np.nan
     return params
+
+
+def _newton_steps(z: np.ndarray, weights: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per row the Newton step −H⁻¹g of the log-likelihood (gradient g, Hessian H) where H is negative
+    definite (flagged), else V |Λ|⁻¹ Vᵀ g from H = V Λ Vᵀ (eigenvalues' magnitudes floored at 10⁻⁶ of
+    the largest); capped at ``_MAX_STEP`` per coordinate. Rows whose derivatives are not finite are NaN."""
+    gradient = gev_gradient(z, weights, theta)
+    hessian = _hessian(z, weights, theta, gradient, _HESSIAN_STEP)
+    finite = np.isfinite(gradient).all(axis=1) & np.isfinite(hessian).all(axis=(1, 2))
+    step = np.full(theta.shape, np.nan)
+    at_maximum = np.zeros(theta.shape[0], dtype=bool)
+    if finite.any():
+        values, vectors = np.linalg.eigh(-hessian[finite])
+        at_maximum[finite] = values.min(axis=1) > 0
+        magnitudes = np.maximum(np.abs(values), 1e-6 * np.abs(values).max(axis=1, keepdims=True))
+        newton = np.einsum("kij,kj,klj,kl->ki", vectors, 1.0 / magnitudes, vectors, gradient[finite])
+        longest = np.abs(newton).max(axis=1, keepdims=True)
+        step[finite] = newton * np.minimum(1.0, _MAX_STEP / np.maximum(longest, 1e-300))
+    return step, at_maximum
 
 
 def _halving(x: np.ndarray, weights: np.ndarray, theta: np.ndarray, step: np.ndarray,
