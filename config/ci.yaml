@@ -56,3 +56,13 @@ analysis:
       envelope_window_s: 5.0
       context_s: 5.0
       n_bootstrap: 50
+  tails:                      # a tiny subset simulation end to end: 2 runs of 16 samples to 1e-3
+    enabled: true
+    scores: [max_surge]
+    target_probability: 1.0e-3
+    p0: 0.25
+    n_per_level: 16
+    runs: 2
+    attribution_probabilities: [1.0e-2, 1.0e-3]
+    attribution_samples: 2
+    attribution_realizations: 2

@@ -48,16 +48,7 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def _simulate_parser(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser(
-        "simulate",
-        help="simulate trajectories to a .nc or .zarr file",
-        description=(
-            "Simulate the reduced Betti model of the NREL 5MW TLP. By default N trials draw their wind "
-            "and waves from one root seed (trial i depends only on the seed and i). Defaults are the "
-            "paper's: 2000 s at dt 0.05 s, the first 500 s discarded, output every 0.5 s."
-        ),
-    )
+def _add_physics_arguments(p: argparse.ArgumentParser) -> None:
     physics = p.add_argument_group("physics")
     physics.add_argument("--physics", choices=sorted(PRESETS), default="paper",
                          help="model preset: 'paper' (the authors' model, every quirk) or 'corrected' (default: paper)")
@@ -72,17 +63,55 @@ def _simulate_parser(subparsers: argparse._SubParsersAction) -> None:
                          help="hold the blade pitch at DEG degrees (controller off)")
     physics.add_argument("--generator-torque", type=float, metavar="NM",
                          help="constant generator torque in N·m on the high-speed shaft (default: 43093.55)")
-    trials = p.add_argument_group("trials and seeds")
-    trials.add_argument("--trials", type=int, default=1, metavar="N", help="number of trials (default: 1)")
-    trials.add_argument("--seed", type=int, default=0, metavar="ROOT", help="root seed of all trials (default: 0)")
-    trials.add_argument("--threads", type=int, metavar="N", help="threads (default: all cores)")
-    wind = p.add_argument_group("wind")
+
+
+def _add_turbulence_arguments(wind: argparse._ArgumentGroup) -> None:
     wind.add_argument("--mean-wind", type=float, default=20.0, metavar="MPS",
                       help="mean hub-height wind speed in m/s for synthetic turbulence (default: 20)")
     wind.add_argument("--wind-model", choices=WIND_MODELS, default="IECVKM",
                       help="IEC turbulence model: von Kármán (IECVKM) or Kaimal (IECKAI) (default: IECVKM)")
     wind.add_argument("--turbulence-class", choices=TURBULENCE_CLASSES, default="B",
                       help="IEC 61400-1 turbulence class (default: B)")
+
+
+def _add_sea_state_arguments(waves: argparse._ArgumentGroup) -> None:
+    waves.add_argument("--wave-reference-wind", type=float, metavar="MPS",
+                       help="U_19.5 of the wave spectrum in m/s (default: the mean wind)")
+    waves.add_argument("--wave-hs", type=float, metavar="M",
+                       help="significant wave height Hs in m of a JONSWAP sea state (HydroDyn WaveHs; with --wave-tp; "
+                            "replaces the U_19.5 sea)")
+    waves.add_argument("--wave-tp", type=float, metavar="S", help="peak period Tp in s of the sea state (HydroDyn WaveTp)")
+    waves.add_argument("--wave-gamma", type=float, metavar="G",
+                       help="peak enhancement γ of the sea state, 1 to 7, 1 = Pierson-Moskowitz (HydroDyn WavePkShp; "
+                            "default: the IEC 61400-3-1 value from Tp/√Hs)")
+
+
+def _add_grid_arguments(p: argparse.ArgumentParser) -> None:
+    grid = p.add_argument_group("time grid")
+    grid.add_argument("--duration", type=float, default=2000.0, metavar="S", help="simulated time in s (default: 2000)")
+    grid.add_argument("--spin-up", type=float, default=500.0, metavar="S",
+                      help="initial time discarded in s (default: 500)")
+    grid.add_argument("--dt", type=float, default=0.05, metavar="S", help="RK4 step in s (default: 0.05)")
+    grid.add_argument("--output-dt", type=float, default=0.5, metavar="S", help="output interval in s (default: 0.5)")
+
+
+def _simulate_parser(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser(
+        "simulate",
+        help="simulate trajectories to a .nc or .zarr file",
+        description=(
+            "Simulate the reduced Betti model of the NREL 5MW TLP. By default N trials draw their wind "
+            "and waves from one root seed (trial i depends only on the seed and i). Defaults are the "
+            "paper's: 2000 s at dt 0.05 s, the first 500 s discarded, output every 0.5 s."
+        ),
+    )
+    _add_physics_arguments(p)
+    trials = p.add_argument_group("trials and seeds")
+    trials.add_argument("--trials", type=int, default=1, metavar="N", help="number of trials (default: 1)")
+    trials.add_argument("--seed", type=int, default=0, metavar="ROOT", help="root seed of all trials (default: 0)")
+    trials.add_argument("--threads", type=int, metavar="N", help="threads (default: all cores)")
+    wind = p.add_argument_group("wind")
+    _add_turbulence_arguments(wind)
     source = wind.add_mutually_exclusive_group()
     source.add_argument("--wind-file", type=Path, metavar="PATH",
                         help="external hub-height wind for one trial: TurbSim .hh or .bts (full field, needs the "
@@ -101,21 +130,8 @@ def _simulate_parser(subparsers: argparse._SubParsersAction) -> None:
     waves.add_argument("--wave-phases", choices=PHASE_METHODS, default=DEFAULT_PHASE_METHOD,
                        help="phase draw: 'seedsequence' (fowt's streams) or 'numpy-legacy' (np.random.seed(s); "
                             "2π·rand(N), to reproduce the paper's published seeds) (default: seedsequence)")
-    waves.add_argument("--wave-reference-wind", type=float, metavar="MPS",
-                       help="U_19.5 of the wave spectrum in m/s (default: the mean wind)")
-    waves.add_argument("--wave-hs", type=float, metavar="M",
-                       help="significant wave height Hs in m of a JONSWAP sea state (HydroDyn WaveHs; with --wave-tp; "
-                            "replaces the U_19.5 sea)")
-    waves.add_argument("--wave-tp", type=float, metavar="S", help="peak period Tp in s of the sea state (HydroDyn WaveTp)")
-    waves.add_argument("--wave-gamma", type=float, metavar="G",
-                       help="peak enhancement γ of the sea state, 1 to 7, 1 = Pierson-Moskowitz (HydroDyn WavePkShp; "
-                            "default: the IEC 61400-3-1 value from Tp/√Hs)")
-    grid = p.add_argument_group("time grid")
-    grid.add_argument("--duration", type=float, default=2000.0, metavar="S", help="simulated time in s (default: 2000)")
-    grid.add_argument("--spin-up", type=float, default=500.0, metavar="S",
-                      help="initial time discarded in s (default: 500)")
-    grid.add_argument("--dt", type=float, default=0.05, metavar="S", help="RK4 step in s (default: 0.05)")
-    grid.add_argument("--output-dt", type=float, default=0.5, metavar="S", help="output interval in s (default: 0.5)")
+    _add_sea_state_arguments(waves)
+    _add_grid_arguments(p)
     p.add_argument("--out", type=Path, required=True, metavar="PATH", help="output file: .nc (netCDF) or .zarr")
     p.add_argument("--overwrite", action="store_true",
                    help="replace --out if it is an output fowt wrote (anything else is never replaced)")
@@ -223,9 +239,14 @@ def _check_numbers(args: argparse.Namespace) -> RunSettings:
         check_field(StudyConfig, "seed_root", args.wave_seed, "--wave-seed")
     if args.threads is not None:
         check_field(StudyConfig, "threads", args.threads, "--threads")
-    check_field(EnvironmentFields, "mean_wind_mps", args.mean_wind, "--mean-wind", "m/s")
     if args.constant_wind is not None:
         _check_wind_samples(np.array([args.constant_wind]), "--constant-wind")
+    return check_model_numbers(args)
+
+
+def check_model_numbers(args: argparse.Namespace) -> RunSettings:
+    """The wind, sea-state and time-grid flags against the ranges of their config fields; the time grid."""
+    check_field(EnvironmentFields, "mean_wind_mps", args.mean_wind, "--mean-wind", "m/s")
     if args.wave_reference_wind is not None:
         check_field(EnvironmentFields, "wave_reference_wind_mps", args.wave_reference_wind, "--wave-reference-wind", "m/s")
     for flag, name, value, unit in (("--wave-hs", "significant_wave_height_m", args.wave_hs, "m"),
@@ -244,22 +265,32 @@ def _check_numbers(args: argparse.Namespace) -> RunSettings:
         raise FowtInputError(f"{flag}: {rest}" if sep and flag else str(exc)) from None
 
 
-def cmd_simulate(args: argparse.Namespace) -> int:
-    from fowt.simulate import check_fits, simulate_series, simulate_trials
-
-    run = _check_numbers(args)
-    environment = Environment(
+def environment_from_args(args: argparse.Namespace) -> Environment:
+    """The environment of the wind and sea-state flags."""
+    return Environment(
         mean_wind_mps=args.mean_wind, wind_model=args.wind_model, turbulence_class=args.turbulence_class,
         wave_reference_wind_mps=args.wave_reference_wind, significant_wave_height_m=args.wave_hs,
         peak_period_s=args.wave_tp, peak_enhancement=args.wave_gamma,
     )
+
+
+def table_from_args(args: argparse.Namespace):
+    """The rotor table of ``--rotor-table``."""
+    try:
+        return rotor_table(args.rotor_table)
+    except FowtInputError as exc:
+        raise FowtInputError(f"--rotor-table: {exc}") from None
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from fowt.simulate import check_fits, simulate_series, simulate_trials
+
+    run = _check_numbers(args)
+    environment = environment_from_args(args)
     physics = physics_from_args(args)
     _check_output(args.out, args.overwrite)
     check_fits(args.trials, run)
-    try:
-        table = rotor_table(args.rotor_table)
-    except FowtInputError as exc:
-        raise FowtInputError(f"--rotor-table: {exc}") from None
+    table = table_from_args(args)
     root = check_root_seed(args.seed)
     wind = _wind_inputs(args, environment, run)
     sea = _sea(args, physics, environment)
@@ -292,15 +323,22 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 def _dashboard_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "dashboard",
-        help="serve the dashboard of a results folder (http://localhost:5006/app)",
+        help="serve the dashboard of a results folder (http://localhost:5006/app, this machine only)",
         description="Serve the Panel dashboard of a results folder: every trial against the ensemble, "
-                    "the flagged events with their spectra and re-runs, the distributions.",
+                    "the flagged events with their spectra and re-runs, the distributions. It listens on "
+                    "127.0.0.1 (this machine only) unless --address says otherwise, and serves only requests "
+                    "addressed to localhost:PORT or 127.0.0.1:PORT, or to the origins --allow-origin names.",
     )
     p.add_argument("results", nargs="?", type=Path, default=Path("results"),
                    help="the pipeline's results folder, or a folder of several studies with their "
                         "studies.json (default: ./results)")
     p.add_argument("--port", type=int, default=dashboard_server.DEFAULT_PORT, help="port (default: %(default)s)")
-    p.add_argument("--address", help="address to listen on (default: Panel's, localhost)")
+    p.add_argument("--address", default=dashboard_server.DEFAULT_ADDRESS,
+                   help="IP address to listen on (default: %(default)s, this machine only; 0.0.0.0: every "
+                        "interface, which needs --allow-origin)")
+    p.add_argument("--allow-origin", action="append", default=[], metavar="HOST[:PORT]",
+                   help="a name and port visitors reach the server by (PORT defaults to --port; repeatable): "
+                        "only these are served, instead of localhost:PORT and 127.0.0.1:PORT")
     p.add_argument("--show", action="store_true", help="open the page in a browser")
     p.set_defaults(func=_dashboard)
 
@@ -308,7 +346,8 @@ def _dashboard_parser(subparsers: argparse._SubParsersAction) -> None:
 def _dashboard(args: argparse.Namespace) -> int:
     if not 0 < args.port < 65536:
         raise FowtInputError(f"--port: {args.port} is not allowed; use a port from 1 to 65535")
-    command = dashboard_server.panel_serve_command(args.results, port=args.port, address=args.address, show=args.show)
+    command = dashboard_server.panel_serve_command(args.results, port=args.port, address=args.address,
+                                                   origins=args.allow_origin, show=args.show)
     sys.stdout.flush()
     # The server replaces this process, so a signal to `fowt dashboard` reaches Panel itself.
     os.execv(command[0], command)
@@ -373,6 +412,114 @@ def _export_openfast(args: argparse.Namespace) -> int:
     return 0
 
 
+#: ``fowt tails`` flags of analysis.tails' fields (errors name the flag the user wrote).
+TAILS_FLAGS: dict[str, str] = {
+    "scores": "--score", "target_probability": "--target", "stop_level": "--level", "p0": "--p0",
+    "n_per_level": "--n-per-level", "runs": "--runs", "seed": "--seed", "max_levels": "--max-levels",
+    "budget": "--budget",
+}
+
+
+def _tails_parser(subparsers: argparse._SubParsersAction) -> None:
+    from fowt.analysis.scores import COMMON_SCORES, SENSES
+
+    p = subparsers.add_parser(
+        "tails",
+        help="tail probabilities down to 1e-6 per trial by subset simulation",
+        description=(
+            "How large is the motion one trial in a million reaches, and is it made by the wind or the waves? "
+            "Subset simulation with pCN moves in the trials' standard-normal inputs (docs/tails.md): per score, "
+            "DIR/tails.csv (one row per level: level, probability, cov, lower, upper), DIR/tails.zarr, "
+            "DIR/tails_attribution.csv and DIR/tails.png. Defaults are analysis.tails' (config/config.yaml)."
+        ),
+    )
+    tails = p.add_argument_group("tails")
+    tails.add_argument("--score", action="append", metavar="NAME",
+                       help=f"<sense>_<variable>, sense {' | '.join(SENSES)} (e.g. {', '.join(COMMON_SCORES)}); repeatable")
+    tails.add_argument("--target", type=float, metavar="P", help="stop at the level of this probability per trial")
+    tails.add_argument("--level", type=float, metavar="X", help="or stop at this level of the score (its unit)")
+    tails.add_argument("--p0", type=float, help="conditional probability of each level (1/k)")
+    tails.add_argument("--n-per-level", type=int, metavar="N", help="samples per level")
+    tails.add_argument("--runs", type=int, metavar="R", help="independent runs, combined")
+    tails.add_argument("--seed", type=int, metavar="S", help="seed of the runs' streams")
+    tails.add_argument("--max-levels", type=int, metavar="K", help="at most this many levels")
+    tails.add_argument("--budget", type=int, metavar="TRIALS", help="refuse to start if the runs need more trials")
+    _add_physics_arguments(p)
+    _add_turbulence_arguments(p.add_argument_group("wind"))
+    _add_sea_state_arguments(p.add_argument_group("waves"))
+    _add_grid_arguments(p)
+    p.add_argument("--threads", type=int, metavar="N", help="threads (default: all cores)")
+    p.add_argument("--out", type=Path, metavar="DIR", help="folder of the outputs (created)")
+    p.add_argument("--overwrite", action="store_true", help="replace outputs fowt wrote in DIR")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    pipeline = p.add_argument_group("as a pipeline stage (instead of the flags above)")
+    pipeline.add_argument("--settings", metavar="FILE", help="the stage's settings file (tails/settings.json)")
+    pipeline.add_argument("--output", metavar="ZARR", help="the store, with --settings")
+    pipeline.add_argument("--table", metavar="CSV", help="the per-level table, with --settings")
+    pipeline.add_argument("--attribution", metavar="CSV", help="the wind-or-waves table, with --settings")
+    pipeline.add_argument("--no-progress", action="store_true", help="no progress bar (with --settings)")
+    p.set_defaults(func=cmd_tails)
+
+
+def _tails_settings(args: argparse.Namespace):
+    """analysis.tails from the flags given (the others keep the section's defaults), errors naming the flag."""
+    from pydantic import ValidationError
+
+    from fowt.pipeline.config import format_validation_error
+    from fowt.pipeline.tails_settings import TailsSettings
+
+    given = {"scores": args.score, "target_probability": args.target, "stop_level": args.level, "p0": args.p0,
+             "n_per_level": args.n_per_level, "runs": args.runs, "seed": args.seed, "max_levels": args.max_levels,
+             "budget": args.budget}
+    for name, value in given.items():
+        if value is not None and name != "scores":
+            check_field(TailsSettings, name, value, TAILS_FLAGS[name])
+    try:
+        return TailsSettings(enabled=True, **{k: v for k, v in given.items() if v is not None})
+    except ValidationError as exc:
+        message = format_validation_error(exc).removeprefix("config: ")
+        field, _, rest = message.partition(": ")
+        flag = TAILS_FLAGS.get(field.split("[")[0], field)
+        raise FowtInputError(f"{flag}: {rest}") from None
+
+
+def cmd_tails(args: argparse.Namespace) -> int:
+    from fowt.pipeline.stages import tails as stage_module
+    from fowt.pipeline.tails_settings import tails_stage
+
+    if args.threads is not None:
+        check_field(StudyConfig, "threads", args.threads, "--threads")
+    if args.settings is not None:
+        missing = [flag for flag in ("output", "table", "attribution") if getattr(args, flag) is None]
+        if missing:
+            raise FowtInputError(f"--settings: needs {', '.join('--' + m for m in missing)} (where the stage writes)")
+        stage_module.tails(settings=args.settings, rotor_table=args.rotor_table, output=args.output, table=args.table,
+                           attribution=args.attribution, threads=args.threads, no_progress=args.no_progress)
+        return 0
+    if args.out is None:
+        raise FowtInputError("--out: required; the folder fowt tails writes tails.csv, tails.zarr and tails.png to")
+    settings = _tails_settings(args)
+    run = check_model_numbers(args)
+    environment = environment_from_args(args)
+    physics = physics_from_args(args)
+    table = table_from_args(args)
+    outputs = {name: args.out / name for name in ("tails.zarr", "tails.csv", "tails_attribution.csv", "tails.png")}
+    for path in outputs.values():
+        try:
+            check_destination(path, overwrite=args.overwrite)
+        except FowtInputError as exc:
+            raise FowtInputError(f"--out: {exc}") from None
+    stage = tails_stage(settings, physics, environment, run, table.source)
+    ds, levels, attribution = stage_module.run_stage(stage, table, threads=args.threads, progress=not args.quiet)
+    stage_module.write_outputs(ds, levels, attribution, stage, output=outputs["tails.zarr"],
+                               table_path=outputs["tails.csv"], attribution_path=outputs["tails_attribution.csv"])
+    from fowt.figures.tails import plot_tails
+
+    plot_tails(ds, outputs["tails.png"])
+    print(f"fowt tails: wrote {', '.join(str(p) for p in outputs.values())}", file=sys.stderr)
+    return 0
+
+
 def _verify_parser(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "verify",
@@ -414,6 +561,7 @@ def build_parser() -> argparse.ArgumentParser:
     subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
                                        parser_class=OneLineParser)
     _simulate_parser(subparsers)
+    _tails_parser(subparsers)
     _dashboard_parser(subparsers)
     _compare_parser(subparsers)
     _export_openfast_parser(subparsers)

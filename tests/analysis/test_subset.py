@@ -113,9 +113,10 @@ def test_too_few_levels_for_the_target_is_one_line():
 
 
 @pytest.mark.parametrize("changes, message", [
-    ({"p0": 0.7}, r"^p0: 0.7 is not allowed; use a number in \(0, 0.5\]"),
+    ({"p0": 0.7}, r"^p0: 0.7 is not allowed; use 1/k for a whole k >= 2"),
     ({"p0": 0.0}, r"^p0: 0.0 is not allowed"),
-    ({"p0": 0.15, "n_per_level": 1000}, r"^n_per_level: 1000 is not allowed with p0 0.15"),
+    ({"p0": 0.15}, r"^p0: 0.15 is not allowed; use 1/k"),
+    ({"p0": 0.2, "n_per_level": 1002}, r"^n_per_level: 1002 is not allowed with p0 0.2; use a multiple of 5 .* e.g. 1000"),
     ({"n_per_level": 3}, r"^n_per_level: 3 is not allowed; use an integer >= 4"),
     ({"target_probability": 2.0}, r"^target_probability: 2.0 is not allowed"),
     ({"target_probability": None}, r"^target_probability: none given and no stop_level"),

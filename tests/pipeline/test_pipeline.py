@@ -290,7 +290,7 @@ def test_end_to_end(base):
             items[path.stem] = (path, json.loads(path.read_text()))
     assert set(items) == {
         "seeds", "ensemble", "bands", "distributions", "steady", "kd_sweep", "extremes", "heave_pitch",
-        "pitch_heave", "heave_pitch_pdfs", "loads", "events", "spectra", "reruns", "attribution",
+        "pitch_heave", "heave_pitch_pdfs", "loads", "events", "spectra", "reruns", "attribution", "tails",
     }
     for item_id, (path, item) in items.items():
         props = item["properties"]
@@ -322,8 +322,8 @@ def test_end_to_end(base):
         row["category"] in resolved.reruns.categories for row in events
     )
     # rotor_table, seeds, simulation_spec, ensemble, reductions, steady, kd_sweep, catalog + the blocks
-    # + loads, events, event_figures, spectra, reruns, attribution + per event
-    assert len(list((base / "logs" / "benchmarks").rglob("*.tsv"))) == 8 + n_trials // block_size + 6 + per_event
+    # + loads, events, event_figures, spectra, reruns, attribution, tails_settings, tails, tails_figure + per event
+    assert len(list((base / "logs" / "benchmarks").rglob("*.tsv"))) == 8 + n_trials // block_size + 9 + per_event
     assert planned_jobs(base) == Counter()
     assert not list((results / "blocks").rglob("*.tmp-*"))
 
@@ -353,10 +353,14 @@ def test_dev_runs_rules_from_a_bare_shell(tmp_path):
 def test_analysis_change_reruns_only_that_analysis(work, tmp_path):
     percentiles = override(tmp_path, "percentiles", {"analysis": {"bands": {"percentiles": [5.0, 50.0, 95.0]}}})
     # (one pass over the ensemble makes the bands, distributions, extremes and heave-pitch; the
-    # event figures draw the bands)
-    assert planned_jobs(work, extra_configs=(percentiles,)) == Counter(reductions=1, event_figures=1, catalog=1, all=1)
+    # event figures and the tails figure draw the bands and the extremes)
+    drawn = Counter(reductions=1, event_figures=1, tails_figure=1, catalog=1, all=1)
+    assert planned_jobs(work, extra_configs=(percentiles,)) == drawn
     bins = override(tmp_path, "bins", {"analysis": {"distributions": {"bins": 7, "stride": 4}}})
-    assert planned_jobs(work, extra_configs=(bins,)) == Counter(reductions=1, event_figures=1, catalog=1, all=1)
+    assert planned_jobs(work, extra_configs=(bins,)) == drawn
+    tails = override(tmp_path, "tails", {"analysis": {"tails": {"seed": 1}}})
+    assert planned_jobs(work, extra_configs=(tails,)) == Counter(tails_settings=1, tails=1, tails_figure=1, catalog=1,
+                                                                 all=1)
     window = override(tmp_path, "window", {"analysis": {"steady": {"duration_s": 60.0, "window_s": 20.0}}})
     assert planned_jobs(work, extra_configs=(window,)) == Counter(steady=1, catalog=1, all=1)
     sweep = override(tmp_path, "sweep", {"analysis": {"kd_sweep": {"kd_count": 2}}})

@@ -17,7 +17,7 @@ import sys
 
 import fowt.pipeline.stages
 from fowt.analysis.criteria import FAMILIES  # the re-run families
-from fowt.pipeline import products
+from fowt.pipeline import layout, products
 
 from snakemake_interface_executor_plugins.settings import DeploymentMethod
 
@@ -46,7 +46,7 @@ ENSEMBLE_MANIFEST = result("ensemble_manifest")
 BLOCKS = [result("block", start=start, stop=stop) for start, stop in STUDY.blocks()]
 CATALOG = result("catalog")
 #: Every study-wide product (rule all), and those the catalog lists (all of them but itself).
-STUDY_PRODUCTS = [result(product.name) for product in products.of_scope(products.STUDY)]
+STUDY_PRODUCTS = [result(product.name) for product in layout.made_products(STUDY)]
 CATALOGUED = [path for path in STUDY_PRODUCTS if path != CATALOG]
 
 

@@ -70,16 +70,19 @@ class SubsetSettings:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if isinstance(self.p0, bool) or not isinstance(self.p0, (int, float)) or not 0.0 < self.p0 <= 0.5:
-            raise FowtInputError(f"p0: {self.p0!r} is not allowed; use a number in (0, 0.5]")
+        inverse = 1.0 / self.p0 if isinstance(self.p0, (int, float)) and not isinstance(self.p0, bool) and self.p0 > 0 else 0.0
+        if not 0.0 < self.p0 <= 0.5 or abs(inverse - round(inverse)) > 1e-9 * inverse:
+            raise FowtInputError(
+                f"p0: {self.p0!r} is not allowed; use 1/k for a whole k >= 2 (0.5, 0.25, 0.2, 0.1, 0.05, ...), so "
+                "that each level's chains fill it exactly"
+            )
         n = self.n_per_level
         if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 4:
             raise FowtInputError(f"n_per_level: {n!r} is not allowed; use an integer >= 4")
-        chains = self.p0 * n
-        if abs(chains - round(chains)) > 1e-9 or round(chains) < 2 or n % round(chains):
+        if n % round(inverse) or n // round(inverse) < 2:
             raise FowtInputError(
-                f"n_per_level: {n} is not allowed with p0 {self.p0:g}; p0 · n_per_level (the chains, here "
-                f"{chains:g}) must be a whole number >= 2 that divides n_per_level (e.g. {round(20 / self.p0)})"
+                f"n_per_level: {n} is not allowed with p0 {self.p0:g}; use a multiple of {round(inverse)} (1/p0) that "
+                f"gives at least 2 chains, e.g. {max(2, round(n / round(inverse))) * round(inverse)}"
             )
         if self.target_probability is None and self.stop_level is None:
             raise FowtInputError("target_probability: none given and no stop_level either; give one of them")

@@ -663,6 +663,95 @@ properties:
             items:
               type: number
               exclusiveMinimum: 1
+      tails:
+        description: 'Tail probabilities of per-trial scores down to target_probability by subset simulation with
+          pCN moves, runs independent runs combined, and the wind-or-waves question at the last levels (fowt.analysis.tails,
+          docs/tails.md). Off by default: at the defaults a score costs about runs × 7,000 trials (about 10 min
+          per score on two cores).'
+        type: object
+        additionalProperties: false
+        properties:
+          enabled:
+            description: Run the tails stage (results/tails.zarr, tails.csv, figures/tails.png).
+            type: boolean
+            default: false
+          scores:
+            description: Scores <sense>_<variable>, sense max | min | absmax (e.g. max_surge, absmax_pitch, max_pitch_rate,
+              max_tendon_tension, min_heave).
+            type: array
+            default: [max_surge, absmax_pitch]
+            minItems: 1
+            uniqueItems: true
+            items:
+              type: string
+          target_probability:
+            description: Stop at the level exceeded with this probability per trial.
+            type: number
+            default: 1.0e-06
+            exclusiveMinimum: 0
+            exclusiveMaximum: 1
+          p0:
+            description: Conditional probability of each level.
+            type: number
+            default: 0.1
+            exclusiveMinimum: 0
+            maximum: 0.5
+          n_per_level:
+            description: Samples per level N; p0 · N chains, a whole number dividing N.
+            type: integer
+            default: 1280
+            minimum: 4
+            maximum: 1000000
+          runs:
+            description: Independent runs combined (their spread checks the stated CoV).
+            type: integer
+            default: 4
+            minimum: 1
+            maximum: 1000
+          seed:
+            description: Seed of the runs' standard-normal streams.
+            type: integer
+            default: 0
+            minimum: 0
+            maximum: 9223372036854775807
+          max_levels:
+            description: At most this many levels per run.
+            type: integer
+            default: 20
+            minimum: 1
+            maximum: 100
+          initial_correlation:
+            description: pCN correlation rho of the first level (then adapted).
+            type: number
+            default: 0.8
+            minimum: 0
+            exclusiveMaximum: 1
+          attribution_probabilities:
+            description: Tail levels (nearest to these probabilities) whose samples are re-run with one input kept.
+            type: array
+            default: [0.0001, 1.0e-06]
+            uniqueItems: true
+            items:
+              type: number
+              exclusiveMinimum: 0
+              exclusiveMaximum: 1
+          attribution_samples:
+            description: Conditional samples re-run per tail level.
+            type: integer
+            default: 16
+            minimum: 1
+            maximum: 10000
+          attribution_realizations:
+            description: 'R: re-runs per sample with its wind kept, and with its waves kept.'
+            type: integer
+            default: 16
+            minimum: 2
+            maximum: 10000
+          budget:
+            description: Refuse to start when all runs need more trials than this.
+            type: [integer, 'null']
+            default: null
+            ge: 1
   studies:
     description: 'Several studies in one workflow (docs/studies.md): name -> what differs from the settings above
       (preset, physics_overrides, environment, rotor_table). Each study gets results/<name>/ and the same seeds

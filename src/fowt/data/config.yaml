@@ -130,6 +130,17 @@ analysis:
     bins: 40                            # histogram of the per-trial DELs
     n_boot: 200                         # bootstrap refits of their GEV fit
     return_periods: [10, 100, 1000, 10000]   # "once in N trials" return levels
+  tails:                      # probabilities down to 1e-6 per trial by subset simulation (docs/tails.md)
+    enabled: false            # off: at these settings each score costs about 28,000 trials (35 min on 2 cores)
+    scores: [max_surge, absmax_pitch]   # <max|min|absmax>_<variable>, e.g. max_tendon_tension, min_heave
+    target_probability: 1.0e-6          # the level one trial in a million exceeds (50 years of 1500 s records)
+    p0: 0.1                   # conditional probability of each level (1/k)
+    n_per_level: 1280         # samples per level: 128 chains of 10 (two full kernel calls per step)
+    runs: 4                   # independent runs, combined; their spread checks the stated CoV
+    seed: 0
+    attribution_probabilities: [1.0e-4, 1.0e-6]   # tail levels re-run with their wind kept, and their waves kept
+    attribution_samples: 16   # conditional samples per tail level
+    attribution_realizations: 16   # R re-runs of each sample per kept input
 
 # Several studies in one workflow (docs/studies.md): name -> what differs from the settings above
 # (preset, physics_overrides, environment, rotor_table; the trials, seeds, time grid and analyses

@@ -32,12 +32,18 @@ def study_result(name: str, study: StudyConfig, product: str, **fields: object) 
     return f"{study_folders(name)['results']}/{relative}"
 
 
+def made_products(study: StudyConfig) -> list[products.Product]:
+    """The study-wide products this study makes: every one, but those of a stage it leaves off (``enabled_by``)."""
+    return [product for product in products.of_scope(products.STUDY)
+            if product.enabled_by is None or getattr(study.analysis, product.enabled_by).enabled]
+
+
 def study_products(name: str, study: StudyConfig, config: StudyConfig) -> list[str]:
-    """What ``rule all`` asks of one study: all its products, unless the config's comparison asks
-    only for what it reads (``comparison.study_products: false``)."""
+    """What ``rule all`` asks of one study: all the products it makes, unless the config's comparison
+    asks only for what it reads (``comparison.study_products: false``)."""
     if name and not config.comparison.study_products:
         return []
-    return [study_result(name, study, product.name) for product in products.of_scope(products.STUDY)]
+    return [study_result(name, study, product.name) for product in made_products(study)]
 
 
 def comparison_result(product: str) -> str:

@@ -90,6 +90,8 @@ class Product:
     figure: str | None = None
     derived_from: str | None = None
     provenance: str | None = None
+    #: the analysis section whose ``enabled`` switch the product needs (None: always made)
+    enabled_by: str | None = None
 
     @property
     def media_type(self) -> str:
@@ -110,9 +112,9 @@ def _item(name: str, path: str, kind: str, description: str, rule: str, **catalo
     return Product(name, path, kind, description, rule, item=name, **catalog)
 
 
-def _figure(name: str, path: str, description: str, rule: str) -> Product:
+def _figure(name: str, path: str, description: str, rule: str, **options: Any) -> Product:
     """A figure file shown by items (their ``figure``)."""
-    return Product(name, path, PNG, description, rule)
+    return Product(name, path, PNG, description, rule, **options)
 
 
 PRODUCTS: tuple[Product, ...] = (
@@ -214,6 +216,21 @@ PRODUCTS: tuple[Product, ...] = (
             "attribution", item="attribution", asset="table"),
     _figure("attribution_figure", "figures/attribution.png", "The ensemble's wind / wave shares with intervals",
             "attribution"),
+    # -- tail probabilities by subset simulation (analysis.tails.enabled) ---------------------------------
+    Product("tails_settings", "tails/settings.json", JSON, "The tails stage's settings: analysis.tails, the "
+            "integrated physics, the environment, the time grid and the rotor table's checksum", "tails_settings",
+            item="tails", asset="settings", roles=METADATA_ROLES, enabled_by="tails"),
+    _item("tails", "tails.zarr", ZARR, "Probabilities per trial down to the target by subset simulation: the CCDF "
+          "with intervals, per-level diagnostics, every conditional sample's lineage, the wind-or-waves re-runs in "
+          "the tail and the typical extreme", "tails", figure="tails_figure", provenance="tails_settings",
+          enabled_by="tails"),
+    Product("tails_table", "tails.csv", CSV, "One row per score and level: level, probability, cov, 95 % interval "
+            "and the level's diagnostics", "tails", item="tails", asset="table", enabled_by="tails"),
+    Product("tails_attribution", "tails_attribution.csv", CSV, "Per score and tail level: P(exceed | this wind), "
+            "P(exceed | these waves) with intervals, and the verdict", "tails", item="tails", asset="attribution",
+            enabled_by="tails"),
+    _figure("tails_figure", "figures/tails.png", "The CCDF by subset simulation against brute force and a GEV fit, "
+            "the wind-or-waves question in the tail, the typical extreme", "tails_figure", enabled_by="tails"),
     # -- the catalog of all of them ----------------------------------------------------------------------
     Product("catalog", "catalog", FOLDER, "STAC catalog: catalog.json and one item per product", "catalog",
             media=MEDIA_TYPES[JSON], files="**/*.json"),

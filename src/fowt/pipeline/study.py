@@ -52,6 +52,7 @@ from fowt.pipeline.fields import (
     whole_steps,
 )
 from fowt.pipeline.hashing import BLOCK_FORMAT, block_ranges, config_hash, plain
+from fowt.pipeline.tails_settings import TailsSettings, TailsStage, tails_stage
 from fowt.pipeline.library import (
     PHYSICS_OVERRIDE_KEYS,
     AttributionFields,
@@ -269,6 +270,7 @@ class AnalysisSettings(Section):
     spectra: SpectraSettings
     reruns: RerunsSettings
     loads: LoadsSettings = Field(default_factory=LoadsSettings)
+    tails: TailsSettings = Field(default_factory=TailsSettings)
 
 
 ANALYSIS_KEYS = tuple(AnalysisSettings.model_fields)
@@ -624,6 +626,12 @@ class StudyConfig(Section):
 
     def loads_spec(self) -> dict[str, Any]:
         return plain(self.analysis.loads)
+
+    def tails_stage(self) -> TailsStage:
+        """The tails stage's settings (``tails/settings.json``): analysis.tails, the integrated physics,
+        the environment, the time grid and the rotor table's content."""
+        return tails_stage(self.analysis.tails, self.physics, self.environment, self.run, self.rotor.label,
+                           self.rotor.sha256)
 
     def study_spec(self) -> dict[str, Any]:
         """The whole resolved study (for provenance, not for paths)."""

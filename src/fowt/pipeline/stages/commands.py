@@ -25,6 +25,7 @@ from fowt.pipeline.stages import (
     gather,
     loads,
     simulation,
+    tails,
 )
 from fowt.pipeline.stages.common import PROG, run_reporting_errors
 
@@ -160,6 +161,13 @@ STAGES: tuple[Stage, ...] = (
         arg("--spec-json", help="channels, wohler_exponent, reference_cycles, bins, n_boot, return_periods"),
         arg("--output", help="the per-trial DELs (.zarr)"),
         arg("--table", help="GEV fits and return levels of the DELs (.csv)"),
+    )),
+    Stage("tails-figure", tails.tails_figure,
+          "The tails figure: the CCDF by subset simulation against brute force and GEV, the tail's wind or waves.", (
+        arg("--tails", help="tails.zarr"),
+        arg("--extremes", help="the ensemble's extremes.zarr (brute-force CCDF and GEV return levels)"),
+        arg("--bands", help="the ensemble's bands.zarr (drawn behind the typical extreme)"),
+        OUTPUT,
     )),
     Stage("compare-studies", comparison.compare_studies,
           "Compare each study of a multi-study run with the baseline on the same trials.", (
