@@ -39,9 +39,10 @@ KEPT: tuple[str, ...] = ("wind", "waves")
 
 
 def _level_for(result: TailResult, probability: float) -> int:
-    """The level whose nominal probability p0^(j+1) is nearest ``probability`` in log."""
+    """The level whose probability (p0^(j+1), the last one's as estimated) is nearest ``probability`` in log."""
     n_levels = min(len(run.levels) for run in result.runs)
-    nominal = np.array([result.runs[0].levels[j].probability for j in range(n_levels)])
+    last = float(np.mean([run.levels[n_levels - 1].probability for run in result.runs]))
+    nominal = np.array([result.settings.p0 ** (j + 1) for j in range(n_levels - 1)] + [max(last, np.finfo(float).tiny)])
     return int(np.argmin(np.abs(np.log(nominal) - math.log(probability))))
 
 
