@@ -690,6 +690,11 @@ properties:
             default: 1.0e-06
             exclusiveMinimum: 0
             exclusiveMaximum: 1
+          stop_level:
+            description: Or stop once a level passes this value of the score (its unit; one score only), and give
+              the probability of exceeding it.
+            type: [number, 'null']
+            default: null
           p0:
             description: Conditional probability of each level.
             type: number
