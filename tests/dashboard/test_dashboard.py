@@ -34,8 +34,8 @@ from fowt.dashboard.data import (
     open_results,
     verdict_markdown,
 )
-from fowt.dashboard.state import DashboardState
-from fowt.dashboard.views import Dashboard, build_app, products_markdown, trial_from_query
+from fowt.dashboard.state import DashboardState, read_query
+from fowt.dashboard.views import Dashboard, build_app, products_markdown
 from fowt.pipeline import catalog as fcatalog
 
 N_TRIALS = 6
@@ -363,20 +363,22 @@ def test_default_results_dir(tmp_path):
     assert default_results_dir(["/data/run1"]) == Path("/data/run1")
 
 
-def test_trial_from_query():
-    assert trial_from_query({"trial": [b"42"]}) == 42
-    assert trial_from_query({"trial": ["7"]}) == 7
-    assert trial_from_query({}) is None
+def test_the_trial_of_the_url():
+    assert read_query({"trial": [b"42"]}).trial == 42
+    assert read_query({"trial": ["7"]}).trial == 7
+    assert read_query({}).trial is None
     for bad in (b"x", b"1e9", b"../../x", b"9" * 40):  # kept as text: the page says it is no trial
-        assert trial_from_query({"trial": [bad]}) == bad.decode()
+        assert read_query({"trial": [bad]}).trial == bad.decode()
 
 
 @pytest.mark.parametrize("raw", [b"9" * 5000, b"-3", b"-" + b"9" * 30, b"100000", b"1e9", b"../../x", b"\xff\xfe", b""])
 def test_an_absurd_trial_in_the_url_is_a_message_on_the_page(results_dir, raw):
-    page = build_app(results_dir, trial=trial_from_query({"trial": [raw]}))
+    query = read_query({"trial": [raw]})
+    page = build_app(results_dir, trial=query.trial, notes=query.notes)
     alert = next(obj for obj in page.select(pn.pane.Alert) if obj.name == "message")
     if raw:
-        assert alert.visible and "is not in the ensemble; choose a trial number from" in alert.object
+        assert alert.visible and ("is not in the ensemble; choose a trial number from" in alert.object
+                                  or "The URL's trial" in alert.object)
         assert len(alert.object) < 200
     else:
         assert not alert.visible

@@ -25,7 +25,8 @@ from fowt import store
 from fowt.dashboard.catalog import DashboardError
 from fowt.dashboard.data import open_results
 from fowt.dashboard.studies import MANIFEST_NAME, read_studies
-from fowt.dashboard.views import Dashboard, StudiesPage, build_app, text_from_query, trial_from_query
+from fowt.dashboard.state import read_query
+from fowt.dashboard.views import Dashboard, StudiesPage, build_app
 
 CORRECTED_TRIALS = 4
 DESCRIPTIONS = {"paper": "the authors' model, quirk for quirk", "corrected": "every quirk fixed"}
@@ -334,11 +335,11 @@ def test_the_study_round_trips_through_the_url(studies_dir):
     from panel.io.state import set_curdoc
 
     args = {key: [v.encode() for v in values] for key, values in parse_qs("study=corrected&trial=3&compare=paper").items()}
-    assert text_from_query(args, "study") == "corrected" and text_from_query(args, "compare") == "paper"
-    assert text_from_query({"study": [b"  "]}, "study") is None and text_from_query({}, "study") is None
+    query = read_query(args)
+    assert (query.study, query.compare, query.trial, query.notes) == ("corrected", "paper", 3, ())
+    assert read_query({"study": [b"  "]}).study is None and read_query({}).study is None
     with set_curdoc(Document()):
-        page = StudiesPage(read_studies(studies_dir), study=text_from_query(args, "study"),
-                           compare=text_from_query(args, "compare"), trial=trial_from_query(args))
+        page = StudiesPage(read_studies(studies_dir), study=query.study, compare=query.compare, trial=query.trial)
         assert page.study == "corrected" and page.compare == "paper" and page.dashboard.state.trial == 3
         assert parse_qs(pn.state.location.search.lstrip("?")) == {"study": ["corrected"], "compare": ["paper"], "trial": ["3"]}
         page.compare_select.value = ""

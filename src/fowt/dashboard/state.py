@@ -3,14 +3,18 @@
 The state holds the trial, the channels, the time window, the selected event and a message for
 the user; input that does not fit the results (a trial not in the ensemble, an unknown channel,
 an empty window) leaves it as it was and says why in ``message``. The views
-(:mod:`fowt.dashboard.views`) follow it. Param only, no Panel.
+(:mod:`fowt.dashboard.views`) follow it. :func:`read_query` reads the page's URL
+(``?trial=&study=&compare=``) the same way: what it cannot use becomes a note. Param only, no Panel.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+import re
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
+from urllib.parse import parse_qsl
 
 import param
 
@@ -101,4 +105,78 @@ class DashboardState(param.Parameterized):
             self.set_window(record["window_start_s"], record["window_stop_s"])
 
 
-__all__ = ["DashboardState"]
+#: The query parameters of the page's URL, in the order it writes them.
+PAGE_PARAMETERS = ("trial", "study", "compare")
+#: The longest value read from the URL, checked before it is decoded: a study name has at most
+#: 64 characters (fowt.dashboard.studies), a trial number far fewer. Anything longer is no value
+#: the page could use, whatever it holds.
+MAX_PARAMETER_CHARS = 64
+#: A trial number as the URL may give it: ASCII digits only (``str.isdigit`` also accepts "²",
+#: which ``int`` refuses), at most 12 of them.
+TRIAL_NUMBER = re.compile(r"-?[0-9]{1,12}")
+
+
+@dataclass(frozen=True)
+class PageQuery:
+    """What the page's URL asks for (None: not asked, or not usable) and a note per unusable part."""
+
+    trial: int | str | None = None
+    study: str | None = None
+    compare: str | None = None
+    notes: tuple[str, ...] = ()
+
+
+def read_query(args: Mapping[str, Sequence[bytes | str]]) -> PageQuery:
+    """The page's parameters in ``args`` (the URL's query: name -> values, as Panel's ``session_args``).
+
+    Never raises. A parameter given more than once, longer than :data:`MAX_PARAMETER_CHARS`
+    (measured before decoding) or not UTF-8 is ignored, and so is a parameter the page does not
+    read; each gets a note. A trial that is not a number is kept as text, for the page to say it
+    is no trial of the ensemble.
+    """
+    values: dict[str, str] = {}
+    notes: list[str] = []
+    unknown = [name for name in args if name not in PAGE_PARAMETERS]
+    if unknown:
+        listed = ", ".join(_shown(name) for name in unknown[:3])
+        if len(unknown) > 3:
+            listed += f" and {len(unknown) - 3} more"
+        notes.append(f"The URL's {listed} {'is' if len(unknown) == 1 else 'are'} not read by this page "
+                     f"(its parameters are {', '.join(PAGE_PARAMETERS)}).")
+    for name in PAGE_PARAMETERS:
+        given = list(args.get(name) or ())
+        if len(given) > 1:
+            notes.append(f"The URL gives {name} {len(given)} times; give it once. It is ignored.")
+            continue
+        if not given:
+            continue
+        raw = given[0]
+        if len(raw) > MAX_PARAMETER_CHARS:
+            notes.append(f"The URL's {name} is {len(raw):,} characters long; the page reads values of at most "
+                         f"{MAX_PARAMETER_CHARS}. It is ignored.")
+            continue
+        try:
+            text = (raw.decode("utf-8") if isinstance(raw, bytes) else str(raw)).strip()
+        except UnicodeDecodeError:
+            notes.append(f"The URL's {name} is not UTF-8 text. It is ignored.")
+            continue
+        if text:
+            values[name] = text
+    trial = values.get("trial")
+    return PageQuery(trial=int(trial) if trial is not None and TRIAL_NUMBER.fullmatch(trial) else trial,
+                     study=values.get("study"), compare=values.get("compare"), notes=tuple(notes))
+
+
+def page_parameters(search: str) -> dict[str, str]:
+    """The page's parameters in a URL's query string (``?trial=3&study=paper``), as text; any other
+    parameter, or any value longer than :data:`MAX_PARAMETER_CHARS`, is left out. Never raises."""
+    return {name: value for name, value in parse_qsl(search.removeprefix("?"))
+            if name in PAGE_PARAMETERS and len(value) <= MAX_PARAMETER_CHARS}
+
+
+def _shown(text: str, limit: int = 24) -> str:
+    """``text`` quoted, cut to ``limit`` characters: a URL can hold anything, a note stays one line."""
+    return repr(text) if len(text) <= limit else f"{text[:limit - 4]!r}…"
+
+
+__all__ = ["MAX_PARAMETER_CHARS", "PAGE_PARAMETERS", "DashboardState", "PageQuery", "page_parameters", "read_query"]

@@ -24,6 +24,7 @@ from urllib.parse import urlencode
 
 import numpy as np
 import panel as pn
+from panel.io.location import Location
 from panel.io.state import set_curdoc
 
 from fowt.dashboard.catalog import RUN_ALL, SHOWN_PRODUCTS, DashboardError
@@ -48,7 +49,7 @@ from fowt.dashboard.figures import (
     shares_figure,
     spectra_figure,
 )
-from fowt.dashboard.state import DashboardState
+from fowt.dashboard.state import DashboardState, page_parameters, read_query
 from fowt.dashboard.studies import COMPARISON_DIR, MANIFEST_NAME, StudySet, read_studies
 from fowt.dashboard.trajectories import Comparison, TrajectoryView
 from fowt.pipeline import products
@@ -519,7 +520,8 @@ class StudiesPage:
     page as it was and says why.
     """
 
-    def __init__(self, studies: StudySet, *, study: str | None = None, compare: str | None = None, trial: Any = None):
+    def __init__(self, studies: StudySet, *, study: str | None = None, compare: str | None = None, trial: Any = None,
+                 notes: Sequence[str] = ()):
         self.studies = studies
         self.study = ""
         self.compare = NO_COMPARISON
@@ -530,7 +532,7 @@ class StudiesPage:
                                                 value=NO_COMPARISON, width=200)
         self.description = pn.pane.Markdown("", name="study-description", sizing_mode="stretch_width")
         self.body = pn.Column(sizing_mode="stretch_width", name="study-body")
-        notes: list[str] = []
+        notes = list(notes)  # the URL's, then the selectors'
         study = self._known(study, studies.baseline, f"Showing the baseline, {studies.baseline}.", notes)
         compare = self._known(compare, NO_COMPARISON, "Comparing with none.", notes)
         if compare == study:
@@ -652,12 +654,12 @@ def update_url(**values: Any) -> None:
 
 
 def build_app(results: str | os.PathLike | None = None, *, trial: Any = None, study: str | None = None,
-              compare: str | None = None) -> Any:
+              compare: str | None = None, notes: Sequence[str] = ()) -> Any:
     """The dashboard of ``results`` (a folder), or a page saying what is missing. Never raises.
 
     A folder with a ``studies.json`` gives the :class:`StudiesPage` (showing ``study``, default
     the baseline, compared with ``compare``); a single results folder the :class:`Dashboard`,
-    where a ``study`` or ``compare`` is a message.
+    where a ``study`` or ``compare`` is a message. ``notes`` (on the URL) are shown as messages.
     """
     pn.extension("tabulator", notifications=False)
     if results is None:
@@ -665,10 +667,11 @@ def build_app(results: str | os.PathLike | None = None, *, trial: Any = None, st
     try:
         studies = read_studies(results)
         if studies.is_multi:
-            return StudiesPage(studies, study=study, compare=compare, trial=trial).layout
+            return StudiesPage(studies, study=study, compare=compare, trial=trial, notes=notes).layout
         dashboard = Dashboard(open_results(results), trial=trial)
         if study is not None or compare is not None:
             dashboard.say(f"This results folder holds one study (no {MANIFEST_NAME}): the URL's study and compare are ignored.")
+        dashboard.say(" ".join(notes))
         return dashboard.layout
     except DashboardError as exc:
         return error_page(str(exc), results)
@@ -677,31 +680,35 @@ def build_app(results: str | os.PathLike | None = None, *, trial: Any = None, st
         return error_page(f"Unexpected error while opening the results: {type(exc).__name__}: {exc}", results)
 
 
+class PageLocation(Location):
+    """Panel's Location (the browser's URL, kept in sync), reading the query as the page does.
+
+    Panel's own reading converts every value that looks like a number and raises on some a visitor
+    can type (more than 4300 digits, "²"). It runs whenever the URL changes, and the browser sends
+    its URL as soon as it connects: such a URL would leave a traceback in the log and a page that
+    never finishes. This one keeps the page's parameters as bounded text
+    (:func:`~fowt.dashboard.state.page_parameters`).
+    """
+
+    @property
+    def query_params(self) -> dict[str, str]:
+        return page_parameters(self.search)
+
+
 def servable_page(argv: Sequence[str] = ()) -> None:
-    """Mark the dashboard of ``argv[0]`` (default ``./results``) servable: the body of a ``panel serve`` script."""
-    args = pn.state.session_args
-    build_app(default_results_dir(argv), trial=trial_from_query(args), study=text_from_query(args, "study"),
-              compare=text_from_query(args, "compare")).servable(title="fowt dashboard")
+    """Mark the dashboard of ``argv[0]`` (default ``./results``) servable: the body of a ``panel serve`` script.
+
+    The URL's query (``?trial=&study=&compare=``) is read by :func:`~fowt.dashboard.state.read_query`;
+    what it cannot use is a note on the page.
+    """
+    query = read_query(pn.state.session_args)
+    request = pn.state.curdoc.session_context.request
+    # Served (with its PageLocation) before it is filled: the studies page writes the URL while it
+    # is built, and the first use of the URL would otherwise make Panel's own Location.
+    page = pn.Column(sizing_mode="stretch_width", name="page")
+    page.servable(title="fowt dashboard", location=PageLocation(pathname=request.path))
+    page.objects = [build_app(default_results_dir(argv), trial=query.trial, study=query.study, compare=query.compare,
+                              notes=query.notes)]
 
 
-def text_from_query(args: Mapping[str, Any], key: str) -> str | None:
-    """The URL's ``?key=…`` as text (stripped; bytes decoded), None if absent or empty."""
-    values = args.get(key) if args else None
-    if not values:
-        return None
-    raw = values[0] if isinstance(values, (list, tuple)) else values
-    if isinstance(raw, bytes):
-        raw = raw.decode("utf-8", "replace")
-    return str(raw).strip() or None
-
-
-def trial_from_query(args: Mapping[str, Any]) -> int | str | None:
-    """The ``?trial=N`` of the page's URL as an int; other text as it is (the page says it is no trial); None if absent."""
-    raw = text_from_query(args, "trial")
-    if raw is None or not raw.lstrip("-").isdigit() or len(raw) > 12:
-        return raw
-    return int(raw)
-
-
-__all__ = ["Comparison", "Dashboard", "StudiesPage", "build_app", "error_page", "servable_page", "text_from_query",
-           "trial_from_query"]
+__all__ = ["Comparison", "Dashboard", "PageLocation", "StudiesPage", "build_app", "error_page", "servable_page"]
