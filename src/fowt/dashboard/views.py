@@ -51,6 +51,7 @@ from fowt.dashboard.figures import (
 )
 from fowt.dashboard.state import DashboardState, page_parameters, read_query
 from fowt.dashboard.studies import COMPARISON_DIR, MANIFEST_NAME, StudySet, read_studies
+from fowt.dashboard.tails import TailsView
 from fowt.dashboard.trajectories import Comparison, TrajectoryView
 from fowt.pipeline import products
 
@@ -393,6 +394,7 @@ class Dashboard:
         self.trajectories = TrajectoryView(results, self.state, comparison)
         self.events = EventsView(results, self.state)
         self.distributions = DistributionsView(results)
+        self.tails = TailsView(results)
         self.message = pn.pane.Alert(self.state.message, alert_type="warning", visible=bool(self.state.message), name="message",
                                      sizing_mode="stretch_width")
         self.state.param.watch(self._show_message, "message")
@@ -430,6 +432,7 @@ class Dashboard:
             ("Trajectories", pn.Row(controls, pn.Column(*notes, *self._comparison_notes(comparison), pn.pane.HTML(self._legend(comparison), name="legend"), self.trajectories.caption, self.trajectories.pane, sizing_mode="stretch_width"), sizing_mode="stretch_width")),
             ("Events", self.events.panel),
             ("Distributions", self.distributions.panel),
+            ("Tails", self.tails.panel),
             ("Products", pn.pane.Markdown(products_markdown(results), name="products")),
             dynamic=False,  # a hidden dynamic tab detaches its models; Panel then gives updated panes CDN stylesheets
             sizing_mode="stretch_width",
@@ -500,6 +503,8 @@ class Dashboard:
             self.events.build()
         if event.new == 2:
             self.distributions.build()
+        if event.new == 3:
+            self.tails.build()
 
     def servable(self) -> Any:
         return self.layout
