@@ -150,12 +150,7 @@ def fowt_dashboard(results: Path, log: Path):
             time.sleep(0.2)
         yield port
     finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        server.stop(proc)
 
 
 def listening_addresses(port: int) -> set[str]:

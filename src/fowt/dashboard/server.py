@@ -170,9 +170,14 @@ def serve_dashboard(results: str | os.PathLike, log_path: str | os.PathLike) -> 
             time.sleep(0.2)
         yield f"http://127.0.0.1:{port}/{APP_FILE.stem}"
     finally:
-        proc.terminate()
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+        stop(proc)
+
+
+def stop(proc: subprocess.Popen) -> None:
+    """End a server process: asked to stop, killed if it has not within 10 s."""
+    proc.terminate()
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
