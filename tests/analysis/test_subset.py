@@ -124,3 +124,16 @@ def test_too_few_levels_for_the_target_is_one_line():
 def test_bad_settings_are_one_line(changes, message):
     with pytest.raises(FowtInputError, match=message):
         SubsetSettings(**changes)
+
+
+def test_a_tail_of_divergences_stops_and_is_estimated():
+    from fowt.analysis.tails import diverged_probability
+
+    settings = SubsetSettings(p0=0.1, n_per_level=500, target_probability=1e-6, seed=2)
+    linear = linear_score(30)
+    runs = run_many(settings, 30, lambda u: np.where(linear(u) > 2.5, np.inf, linear(u)), range(40))
+    assert {run.stopped for run in runs} == {"diverged"}
+    check_reached(runs, settings, Score.parse("max_surge"))
+    estimate = diverged_probability(runs)
+    assert estimate["probability"] == pytest.approx(norm.sf(2.5), rel=0.25)
+    assert estimate["lower"] < norm.sf(2.5) < estimate["upper"] and estimate["runs_with"] == 40

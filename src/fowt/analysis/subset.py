@@ -201,8 +201,9 @@ class Level:
 class SubsetRun:
     """One run's levels, the samples above its last threshold (lineages, inputs, scores) and its costs.
 
-    ``stopped``: why it ended (``target``, ``stop_level``, ``max_levels`` or ``stalled``: a threshold
-    that did not rise). ``seeds_by_level[j]``: the lineages and scores of the samples above level j's
+    ``stopped``: why it ended (``target``, ``stop_level``, ``max_levels``, ``stalled``: a threshold
+    that did not rise, or ``diverged``: the level's samples beyond its threshold all have g = +∞, so
+    every deeper level is a divergence). ``seeds_by_level[j]``: the lineages and scores of the samples above level j's
     threshold, which seeded level j + 1 (P ≈ p0^(j+1); rebuild their inputs with :func:`replay`)."""
 
     run: int
@@ -323,7 +324,10 @@ def subset_run(settings: SubsetSettings, dimension: int, run: int = 0) -> Genera
         levels.append(Level(j, scores, threshold, probability_here * fraction, fraction, cov, gamma, acceptance,
                             correlation(level_scales[-1]) if level_scales else math.nan, distinct, evaluations,
                             level_scales))
-        if last or j == settings.max_levels or not math.isfinite(threshold) or threshold <= previous:
+        if not last and not math.isfinite(threshold):
+            stopped = "diverged"
+            break
+        if last or j == settings.max_levels or threshold <= previous:
             if not (last or j == settings.max_levels):
                 stopped = "stalled"
             break

@@ -133,10 +133,14 @@ def score_dataset(result: TailResult, attribution: pd.DataFrame | None, typical:
                                            {**typical[name].attrs, "long_name": f"typical extreme: "
                                             f"{typical[name].attrs.get('long_name', name)}"})
         coords["time"] = ("time", typical["time"].values, dict(typical["time"].attrs))
+    diverged = result.diverged()
+    for key, long_name in (("probability", "probability that a trial diverges (leaves the model's envelope)"),
+                           ("lower", "lower end of its 95 % interval"), ("upper", "upper end of its 95 % interval")):
+        data[f"diverged_{key}"] = ((), diverged[key], {"units": "1", "long_name": long_name})
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update(
         score=score.name, score_units=score.units, score_description=score.describe(),
-        evaluations=result.evaluations,
+        evaluations=result.evaluations, diverged_runs=diverged["runs_with"],
         typical_score=float(typical.attrs["typical_score"]) if typical is not None else np.nan,
     )
     return ds
@@ -154,7 +158,7 @@ _SAMPLE_NAMES = {
 #: Dimensions shared by every score of a store (the others are the score's own, prefixed).
 SHARED_DIMS: tuple[str, ...] = ("run", "time", "lineage_part")
 SCORE_ATTRS: tuple[str, ...] = ("score", "score_units", "score_description", "evaluations", "typical_score",
-                                "wall_s", "cpu_s")
+                                "wall_s", "cpu_s", "diverged_runs")
 
 
 def _prefixed(name: str, score: str) -> str:

@@ -94,6 +94,26 @@ class TailResult:
     def evaluations(self) -> int:
         return sum(run.evaluations for run in self.runs)
 
+    def diverged(self) -> dict[str, float]:
+        """P(a trial leaves the model's envelope) from the runs' last levels (:func:`diverged_probability`)."""
+        return diverged_probability(self.runs)
+
+
+def diverged_probability(runs: Sequence[SubsetRun]) -> dict[str, float]:
+    """The probability that a trial diverges (g = +∞), runs combined: per run p0^m · F_m(∞), the share of
+    its last level's samples that diverged, averaged, with the runs' spread as CoV and a log-normal
+    95 % interval. Runs whose last level holds no divergence count as 0 (the estimator stays unbiased);
+    ``runs_with`` counts those that found one."""
+    per_run = np.array([run.settings.p0 ** (len(run.levels) - 1) * float(np.mean(np.isinf(run.levels[-1].scores)))
+                        for run in runs])
+    mean = float(per_run.mean())
+    if mean == 0.0:
+        return {"probability": 0.0, "lower": math.nan, "upper": math.nan, "cov": math.nan, "runs_with": 0}
+    cov = float(per_run.std(ddof=1) / (math.sqrt(len(runs)) * mean)) if len(runs) > 1 else math.nan
+    lower, upper = lognormal_interval(np.array([mean]), np.array([cov]))
+    return {"probability": mean, "lower": float(lower[0]), "upper": float(upper[0]), "cov": cov,
+            "runs_with": int(np.count_nonzero(per_run))}
+
 
 def lognormal_interval(probability: np.ndarray, cov: np.ndarray, z: float = Z_95) -> tuple[np.ndarray, np.ndarray]:
     """P exp(∓z σ), σ² = log(1 + δ²): the interval of a positive estimate with coefficient of variation δ."""
@@ -130,7 +150,11 @@ def _level_rows(result_runs: Sequence[SubsetRun], score: Score) -> pd.DataFrame:
         acceptance = float(np.mean([level.acceptance for level in per_run])) if j else math.nan
         if j and not ACCEPTANCE_BAND[0] - 0.1 <= acceptance <= ACCEPTANCE_BAND[1] + 0.1:
             notes.append(f"mean acceptance {acceptance:.2f} outside {ACCEPTANCE_BAND[0]:g}-{ACCEPTANCE_BAND[1]:g}")
-        if not np.isfinite(combined["cov"][j]):
+        diverged = sum(not math.isfinite(level.threshold) for level in per_run)
+        if diverged:
+            notes.append(f"in {diverged} of {len(per_run)} runs every sample above the level diverged (left the "
+                         "model's envelope): the level is a divergence, see the diverged probability")
+        elif not np.isfinite(combined["cov"][j]):
             notes.append("no sample above the level in some run")
         spread = thresholds[:, j].std(ddof=1) / math.sqrt(len(result_runs)) if len(result_runs) > 1 else math.nan
         rows.append({
@@ -162,7 +186,7 @@ def _level_rows(result_runs: Sequence[SubsetRun], score: Score) -> pd.DataFrame:
 def _curve(result_runs: Sequence[SubsetRun], score: Score, points: int = CURVE_POINTS) -> pd.DataFrame:
     """The combined CCDF on ``points`` levels from the level-0 median to the lowest last threshold of the runs."""
     low = float(np.median(np.concatenate([run.levels[0].scores.ravel() for run in result_runs])))
-    high = min(run.levels[-1].threshold for run in result_runs)
+    high = min(max(level.threshold for level in run.levels if math.isfinite(level.threshold)) for run in result_runs)
     levels_g = np.linspace(low, high, points) if high > low else np.array([low])
     combined = combine(result_runs, levels_g)
     frame = pd.DataFrame({"score": score.name, "level": score.level(levels_g),
@@ -175,7 +199,7 @@ def _curve(result_runs: Sequence[SubsetRun], score: Score, points: int = CURVE_P
 def check_reached(result_runs: Sequence[SubsetRun], settings: SubsetSettings, score: Score) -> None:
     """A one-line error when a run ended before its target (a stop level above any sample, or too few levels)."""
     for run in result_runs:
-        if run.stopped in ("target", "stop_level"):
+        if run.stopped in ("target", "stop_level", "diverged"):
             continue
         reached = score.level(run.levels[-1].threshold)
         probability = run.levels[-1].probability
@@ -241,6 +265,7 @@ __all__ = [
     "TailResult",
     "brute_force_ccdf",
     "combine",
+    "diverged_probability",
     "lognormal_interval",
     "tail_probabilities",
 ]

@@ -62,6 +62,11 @@ def run_stage(stage: Any, rotor: Any, *, threads: int | None = None, progress: b
             f"[{last['lower']:.3g}, {last['upper']:.3g}], CoV {last['cov']:.2f} (spread {last['cov_spread']:.2f}); "
             f"{result.evaluations} trials in {one.attrs['wall_s']:.0f} s; tail: "
             + ", ".join(f"P≈{row.probability:.0e} {row.verdict}" for row in attribution.itertuples()))
+        diverged = result.diverged()
+        if diverged["probability"] > 0:
+            log(f"tails: {score.name}: trials diverge (leave the model's envelope) with P = {diverged['probability']:.3g} "
+                f"[{diverged['lower']:.3g}, {diverged['upper']:.3g}] ({diverged['runs_with']} of {settings.runs} runs "
+                "found divergences at their last level)")
     plain = {**settings.model_dump(mode="json"), "dimension": model.space.dimension}
     ds = tails_dataset(per_score, plain, stage.simulation)
     return ds, pd.concat(tables, ignore_index=True), pd.concat(attributions, ignore_index=True)
