@@ -504,5 +504,10 @@ def test_report_is_one_html_file(work):
     text = report.read_text(errors="replace")
     assert "<html" in text[:2000].lower()
     table = events_table(work)
-    for name in ("heave_pitch.png", "steady.png", "kd_sweep.png", "surge_max.png", f"{table['event_id'][0]}.png"):
+    for name in ("heave_pitch.png", "steady.png", "kd_sweep.png", "surge_max.png", "tails.png",
+                 f"{table['event_id'][0]}.png"):
         assert name in text, name
+    # every caption renders: docutils marks what it cannot parse "problematic" and says why in a
+    # "System Message" (an undefined |substitution| in a caption did, unseen)
+    for marker in ("problematic", "System Message", "Undefined substitution"):
+        assert marker not in text and marker not in result.stderr, marker
