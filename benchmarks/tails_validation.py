@@ -11,7 +11,8 @@ figure docs/figures/tails_validation.png:
 
 For each score: at the levels brute force exceeds with P = 1e-2 … 1e-4, the brute-force estimate
 with its Clopper–Pearson 95 % interval against the subset-simulation CCDF (runs combined, read
-off its stored curve), and the spread of the runs against the CoV they state; at the last level
+off its stored curve): whether it lies inside the brute-force interval, and how many combined
+standard deviations (log scale) the two are apart; the spread of the runs against the CoV they state; at the last level
 (1e-6 for max surge) the level with its interval against the GEV extrapolation of the brute-force
 maxima; the costs; and the wind-or-waves question in the tail.
 """
@@ -29,7 +30,7 @@ from fowt import store
 from fowt.analysis.extremes import fit_gev
 from fowt.analysis.scores import Score, from_extremes
 from fowt.analysis.tail_dataset import score_view, scores_of
-from fowt.analysis.tails import brute_force_ccdf
+from fowt.analysis.tails import Z_95, brute_force_ccdf
 from fowt.pipeline.stages.comparison import replace_generated
 
 REPO = Path(__file__).resolve().parents[1]
@@ -71,6 +72,13 @@ def _interpolate(levels: np.ndarray, probabilities: np.ndarray, at: float, score
     return float(np.exp(np.interp(target, g[keep], np.log(probabilities[keep]))))
 
 
+def _log_z(a: float, a_low: float, a_high: float, b: float, b_low: float, b_high: float) -> float:
+    """(log a − log b) over the two estimates' combined standard deviation on the log scale, each
+    read off its 95 % interval: how many σ apart they are."""
+    sigma = [(math.log(high) - math.log(low)) / (2 * Z_95) for low, high in ((a_low, a_high), (b_low, b_high))]
+    return (math.log(a) - math.log(b)) / math.hypot(*sigma)
+
+
 def compare_score(one, brute: np.ndarray, score: Score, trial_seconds: float) -> dict:
     """The comparison of one score (module docstring)."""
     g = score.exceedance(brute)
@@ -86,17 +94,22 @@ def compare_score(one, brute: np.ndarray, score: Score, trial_seconds: float) ->
         spread = float(np.std(per_run, ddof=1) / np.mean(per_run)) if np.all(np.isfinite(per_run)) else math.nan
         lower = _interpolate(curve_levels, one["curve_lower"].values, level, score)
         upper = _interpolate(curve_levels, one["curve_upper"].values, level, score)
-        rows.append({"nominal": p, "level": level, "brute_force": float(empirical["probability"]),
+        z = _log_z(sus, lower, upper, float(empirical["probability"]), float(empirical["lower"]), float(empirical["upper"]))
+        rows.append({"nominal": p, "level": level, "brute_force": float(empirical["probability"]), "z": z,
+                     "consistent": bool(abs(z) < Z_95),
                      "brute_lower": float(empirical["lower"]), "brute_upper": float(empirical["upper"]),
                      "count": int(empirical["count"]), "sus": sus, "sus_lower": lower, "sus_upper": upper,
                      "inside": bool(empirical["lower"] <= sus <= empirical["upper"]),
                      "cov_stated_per_run": stated, "cov_spread_per_run": spread,
                      "cov_ratio": spread / stated if stated > 0 else math.nan})
-    last = {k: float(one[k].values[-1]) for k in ("level", "level_lower", "level_upper", "probability", "lower",
-                                                 "upper", "cov", "cov_spread")}
-    gev = fit_gev(brute, 200, return_periods=[1.0 / last["probability"]], kind="min" if score.sense == "min" else "max")
-    period = float(1.0 / last["probability"])
-    gev_level, (gev_low, gev_high) = gev["return_levels"][period], gev["return_level_ci"][period]
+    finite = np.flatnonzero(np.isfinite(one["level"].values))[-1]
+    last = {k: float(one[k].values[finite]) for k in ("level", "level_lower", "level_upper", "probability", "lower",
+                                                     "upper", "cov", "cov_spread", "nominal")}
+    periods = [1.0 / last["probability"], 1e6]
+    gev = fit_gev(brute, 200, return_periods=periods, kind="min" if score.sense == "min" else "max")
+    gev_level, (gev_low, gev_high) = gev["return_levels"][periods[0]], gev["return_level_ci"][periods[0]]
+    diverged = {key: float(one[f"diverged_{key}"].values) if f"diverged_{key}" in one else math.nan
+                for key in ("probability", "lower", "upper")}
     evaluations = int(one.attrs["evaluations"])
     brute_equivalent = (1.0 - last["probability"]) / (last["probability"] * max(last["cov"], last["cov_spread"]) ** 2)
     attribution = []
@@ -109,7 +122,10 @@ def compare_score(one, brute: np.ndarray, score: Score, trial_seconds: float) ->
     return {
         "score": score.name, "units": score.units, "runs": int(one.sizes["run"]), "n_bruteforce": int(brute.size),
         "comparison": rows, "last": last,
-        "gev": {"level": gev_level, "lower": gev_low, "upper": gev_high, "shape_xi": gev["shape_xi"], "note": gev["note"]},
+        "gev": {"level": gev_level, "lower": gev_low, "upper": gev_high, "shape_xi": gev["shape_xi"], "note": gev["note"],
+                "level_1e-6": gev["return_levels"][1e6], "lower_1e-6": gev["return_level_ci"][1e6][0],
+                "upper_1e-6": gev["return_level_ci"][1e6][1]},
+        "diverged": diverged, "last_level_diverged": bool(not np.isfinite(one["level"].values[-1])),
         "gev_brackets": bool(min(gev_high, last["level_upper"]) >= max(gev_low, last["level_lower"])),
         "cost": {"evaluations": evaluations, "wall_s": float(one.attrs["wall_s"]), "cpu_s": float(one.attrs["cpu_s"]),
                  "bruteforce_trials_for_same_cov": brute_equivalent,
@@ -122,21 +138,29 @@ def markdown(results: list[dict]) -> str:
     lines = []
     for r in results:
         lines += [f"**{r['score']}** ({r['units']}; {r['runs']} runs against {r['n_bruteforce']:,} brute-force trials)", "",
-                  "| P (brute force) | level | brute force [95 %] | subset simulation [95 %] | inside | CoV stated / spread (per run) |",
-                  "|---|---|---|---|---|---|"]
+                  "| P (brute force) | level | brute force [95 %] | subset simulation [95 %] | inside | apart (σ) | CoV stated / spread (per run) |",
+                  "|---|---|---|---|---|---|---|"]
         for c in r["comparison"]:
             lines.append(f"| {c['nominal']:.0e} | {c['level']:.4g} | {c['brute_force']:.2e} [{c['brute_lower']:.2e}, "
                          f"{c['brute_upper']:.2e}] | {c['sus']:.2e} [{c['sus_lower']:.2e}, {c['sus_upper']:.2e}] | "
-                         f"{'yes' if c['inside'] else 'no'} | {c['cov_stated_per_run']:.2f} / {c['cov_spread_per_run']:.2f} |")
-        last, gev, cost = r["last"], r["gev"], r["cost"]
-        lines += ["", f"At P = {last['probability']:.2g} [{last['lower']:.2g}, {last['upper']:.2g}] (CoV {last['cov']:.2f}, "
-                  f"spread {last['cov_spread']:.2f}) subset simulation puts the level at **{last['level']:.4g} {r['units']}** "
+                         f"{'yes' if c['inside'] else 'no'} | {c['z']:+.1f} | {c['cov_stated_per_run']:.2f} / "
+                         f"{c['cov_spread_per_run']:.2f} |")
+        last, gev, cost, diverged = r["last"], r["gev"], r["cost"], r["diverged"]
+        lines += ["", f"Deepest finite level: P = {last['probability']:.2g} [{last['lower']:.2g}, {last['upper']:.2g}] "
+                  f"(CoV {last['cov']:.2f}, spread {last['cov_spread']:.2f}) at **{last['level']:.4g} {r['units']}** "
                   f"[{last['level_lower']:.4g}, {last['level_upper']:.4g}]; the GEV fit of the brute-force extremes "
-                  f"(ξ = {gev['shape_xi']:.3f}) extrapolates it to {gev['level']:.4g} [{gev['lower']:.4g}, {gev['upper']:.4g}]"
-                  f" {r['units']}: the intervals {'overlap' if r['gev_brackets'] else 'do not overlap'}.",
-                  "", f"Cost: {cost['evaluations']:,} trials, {cost['wall_s'] / 60:.1f} min wall and {cost['cpu_s'] / 60:.1f} min CPU "
-                  f"for all runs; brute force needs {cost['bruteforce_trials_for_same_cov']:.3g} trials "
-                  f"({cost['bruteforce_cpu_s_for_same_cov'] / 86400:.3g} CPU-days at its measured rate) for the same CoV.", ""]
+                  f"(ξ = {gev['shape_xi']:.3f}) puts that probability at {gev['level']:.4g} [{gev['lower']:.4g}, "
+                  f"{gev['upper']:.4g}] {r['units']}: the intervals {'overlap' if r['gev_brackets'] else 'do not overlap'}. "
+                  f"Its once-in-a-million level: {gev['level_1e-6']:.4g} [{gev['lower_1e-6']:.4g}, {gev['upper_1e-6']:.4g}] "
+                  f"{r['units']}."]
+        if r["last_level_diverged"]:
+            lines += ["", f"**Below that, the tail is the model's divergence:** in the runs' last level every sample "
+                      f"beyond the threshold left the model's envelope; trials diverge with P = "
+                      f"{diverged['probability']:.2g} [{diverged['lower']:.2g}, {diverged['upper']:.2g}] per trial."]
+        lines += ["", f"Cost: {cost['evaluations']:,} trials, {cost['wall_s'] / 60:.1f} min wall and {cost['cpu_s'] / 60:.1f} "
+                  f"min CPU for all runs; brute force needs {cost['bruteforce_trials_for_same_cov']:.3g} trials "
+                  f"({cost['bruteforce_cpu_s_for_same_cov'] / 86400:.3g} CPU-days at its measured rate) for the same CoV "
+                  "at the deepest finite level.", ""]
         if r["attribution"]:
             lines += ["| tail level P | level | P(exceed \\| this wind) | P(exceed \\| these waves) | verdict |", "|---|---|---|---|---|"]
             for a in r["attribution"]:
@@ -167,9 +191,14 @@ def figure(results: list[dict], sus: dict, brute: dict, path: Path) -> None:
             last, gev = r["last"], r["gev"]
             ax.errorbar([last["level"]], [last["probability"]], xerr=[[last["level"] - last["level_lower"]],
                         [last["level_upper"] - last["level"]]], color="#d62728", marker="o", capsize=3)
-            ax.errorbar([gev["level"]], [last["probability"]], xerr=[[abs(gev["level"] - gev["lower"])],
-                        [abs(gev["upper"] - gev["level"])]], color="#2ca02c", marker="s", capsize=3,
-                        label="GEV of the brute-force extremes")
+            ax.errorbar([gev["level"], gev["level_1e-6"]], [last["probability"], 1e-6],
+                        xerr=[[abs(gev["level"] - gev["lower"]), abs(gev["level_1e-6"] - gev["lower_1e-6"])],
+                              [abs(gev["upper"] - gev["level"]), abs(gev["upper_1e-6"] - gev["level_1e-6"])]],
+                        color="#2ca02c", marker="s", capsize=3, linestyle="none", label="GEV of the brute-force extremes")
+            diverged = r["diverged"]
+            if r["last_level_diverged"] and diverged["probability"] > 0:
+                ax.axhspan(diverged["lower"], diverged["upper"], color="0.5", alpha=0.25, linewidth=0,
+                           label=f"P(the trial diverges) = {diverged['probability']:.1g}")
             ax.set_yscale("log")
             ax.set_xlabel(f"{score.name.replace('_', ' ')} [{score.units}]")
             ax.set_ylabel("P(beyond the level) per 1500 s trial")

@@ -184,9 +184,11 @@ def _level_rows(result_runs: Sequence[SubsetRun], score: Score) -> pd.DataFrame:
 
 
 def _curve(result_runs: Sequence[SubsetRun], score: Score, points: int = CURVE_POINTS) -> pd.DataFrame:
-    """The combined CCDF on ``points`` levels from the level-0 median to the lowest last threshold of the runs."""
+    """The combined CCDF on ``points`` levels from the level-0 median to the deepest finite threshold of any
+    run: beyond a run's own last threshold, its last level's samples estimate its share (0 where none
+    lie beyond), so the curve reaches as deep as the runs together do."""
     low = float(np.median(np.concatenate([run.levels[0].scores.ravel() for run in result_runs])))
-    high = min(max(level.threshold for level in run.levels if math.isfinite(level.threshold)) for run in result_runs)
+    high = max(max(level.threshold for level in run.levels if math.isfinite(level.threshold)) for run in result_runs)
     levels_g = np.linspace(low, high, points) if high > low else np.array([low])
     combined = combine(result_runs, levels_g)
     frame = pd.DataFrame({"score": score.name, "level": score.level(levels_g),
