@@ -2,11 +2,11 @@
 
 Reads the brute-force per-trial extremes (``bench_tails_bruteforce.py``'s file, or its scratch
 folder of finished batches) and the ``tails.zarr`` of ``fowt tails`` runs of the same physics, and
-writes ``benchmarks/results/tails_validation.json`` (what ``tests/analysis/test_tails_validation.py``
+writes ``benchmarks/kept/tails_validation.json`` (what ``tests/analysis/test_tails_validation.py``
 checks), the Markdown tables between the ``tails-validation`` markers of docs/tails.md, and the
 figure docs/figures/tails_validation.png:
 
-    python benchmarks/tails_validation.py --bruteforce benchmarks/results/tails_bruteforce.npz \\
+    python benchmarks/tails_validation.py --bruteforce benchmarks/kept/tails_bruteforce.npz \\
         --sus /tmp/fowt-sus/max_surge/tails.zarr --sus /tmp/fowt-sus/absmax_pitch/tails.zarr
 
 For each score: at the levels brute force exceeds with P = 1e-2 … 1e-4, the brute-force estimate
@@ -210,7 +210,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--bruteforce", type=Path, required=True)
     parser.add_argument("--sus", type=Path, action="append", required=True, help="a tails.zarr (repeatable)")
-    parser.add_argument("--results", type=Path, default=REPO / "benchmarks" / "results" / "tails_validation.json")
+    parser.add_argument("--results", type=Path, default=REPO / "benchmarks" / "kept" / "tails_validation.json")
     parser.add_argument("--document", type=Path, default=REPO / "docs" / "tails.md")
     parser.add_argument("--figure", type=Path, default=REPO / "docs" / "figures" / "tails_validation.png")
     args = parser.parse_args()
