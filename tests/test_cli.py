@@ -133,10 +133,12 @@ def test_sea_state_flags_drive_the_waves_and_are_recorded(tmp_path):
 @pytest.mark.parametrize(
     "args, needle",
     [
-        (["--wave-hs", "4"], "peak_period_s"),
+        (["--wave-hs", "4"], "--wave-tp: missing"),
+        (["--wave-tp", "9"], "--wave-hs: missing"),
+        (["--wave-gamma", "3.3"], "--wave-gamma: 3.3 is not allowed without --wave-hs and --wave-tp"),
         (["--wave-hs", "4", "--wave-tp", "9", "--wave-gamma", "9"], "--wave-gamma: 9.0 is not allowed"),
         (["--wave-hs", "-4", "--wave-tp", "9"], "--wave-hs: -4.0 is not allowed"),
-        (["--wave-hs", "4", "--wave-tp", "9", "--wave-reference-wind", "20"], "wave_reference_wind_mps"),
+        (["--wave-hs", "4", "--wave-tp", "9", "--wave-reference-wind", "20"], "--wave-reference-wind: 20 m/s"),
     ],
 )
 def test_bad_sea_state_flags_give_one_line(tmp_path, args, needle):
@@ -164,3 +166,55 @@ def test_a_turbsim_bts_file_drives_a_trial_with_its_hub_wind(tmp_path):
     assert cli.main([*args, "--wind-bts-average", "disk", "--out", str(tmp_path / "disk.nc")]) == 0
     short = run_cli("simulate", "--wind-file", str(path), *FAST, "--duration", "30", "--out", str(tmp_path / "x.nc"))
     assert short.returncode == 2 and "wind.bts" in short.stderr and len(short.stderr.strip().splitlines()) == 1
+
+
+# --- messages in the user's terms: the flags written, plain numbers ------------------------------
+
+
+def one_line_error(capsys, *args: str) -> str:
+    assert cli.main(["simulate", *args]) == 2
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and error.startswith("fowt simulate: error: "), error
+    return error
+
+
+def test_a_sea_state_flag_alone_names_the_flag_missing(tmp_path, capsys):
+    out = str(tmp_path / "x.nc")
+    error = one_line_error(capsys, "--wave-hs", "2", *FAST, "--out", out)
+    assert "--wave-tp: missing" in error and "peak_period_s" not in error, error
+
+
+def test_a_sea_steeper_than_any_wave_is_refused_naming_the_flags(tmp_path, capsys):
+    error = one_line_error(capsys, "--wave-hs", "30", "--wave-tp", "3", *FAST, "--out", str(tmp_path / "x.nc"))
+    assert "--wave-hs: 30 m at --wave-tp 3 s is steeper than any wave can be" in error, error
+    assert "Hs/λp = 2.14" in error and "breaking limit 1/7" in error and "significant_wave_height_m" not in error
+    assert not (tmp_path / "x.nc").exists()
+
+
+def test_wind_file_time_step_messages_name_wind_dt(tmp_path, capsys):
+    series = tmp_path / "wind.npy"
+    np.save(series, np.full(1001, 20.0))
+    error = one_line_error(capsys, "--wind-file", str(series), *FAST, "--out", str(tmp_path / "x.nc"))
+    assert "give --wind-dt" in error and "dt_s" not in error, error
+    timed = tmp_path / "timed.csv"
+    timed.write_text("".join(f"{0.1 * i:.1f},20\n" for i in range(400)))
+    error = one_line_error(capsys, "--wind-file", str(timed), "--wind-dt", "0.2", *FAST, "--out", str(tmp_path / "x.nc"))
+    assert "time step 0.1 s disagrees with --wind-dt 0.2 s" in error and "dt_s" not in error, error
+
+
+def test_a_csv_error_prints_plain_numbers(tmp_path, capsys):
+    backwards = tmp_path / "backwards.csv"
+    backwards.write_text("time,speed\n0,20\n0.5,20\n0,20\n1.5,20\n")
+    error = one_line_error(capsys, "--wind-file", str(backwards), *FAST, "--out", str(tmp_path / "x.nc"))
+    assert "(step -0.5 s, mean step 0.5 s)" in error and "np.float64" not in error, error
+
+
+def test_a_rotor_table_beyond_betz_is_refused_naming_the_table(tmp_path, capsys):
+    table = tmp_path / "Cp_Ct_Cq.percent.txt"
+    table.write_text(
+        "# Pitch angle vector\n0.0 1.0\n# TSR vector\n6.0 8.0\n# Wind speed vector\n11.4\n"
+        "# Power coefficient\n30.0 20.0\n48.0 35.0\n# Thrust coefficient\n0.5 0.4\n0.8 0.6\n"
+    )
+    error = one_line_error(capsys, "--rotor-table", str(table), *FAST, "--out", str(tmp_path / "x.nc"))
+    assert f"--rotor-table: rotor table {table}: C_p is 48 at TSR 8, pitch 0 deg (4 of 4 cells" in error, error
+    assert "16/27" in error and "C_p <= 0.6" in error

@@ -19,6 +19,7 @@ from fowt.inputs.turbsim import BTS_AVERAGES
 from fowt.inputs.waves import (
     DEFAULT_PHASE_METHOD,
     PHASE_METHODS,
+    check_steepness,
     describe_sea,
     legacy_phases_rad,
     make_wave_field,
@@ -173,7 +174,7 @@ def _wind_inputs(args: argparse.Namespace, environment: Environment, run: RunSet
     if args.wind_file is not None:
         if args.trials != 1:
             raise FowtInputError(f"--trials: {args.trials} is not allowed with --wind-file; an external series is one trial")
-        speed, series_dt = read_wind_series(args.wind_file, args.wind_dt, args.wind_bts_average)
+        speed, series_dt = read_wind_series(args.wind_file, args.wind_dt, args.wind_bts_average, dt_name="--wind-dt")
         held = hold_on_steps(speed, series_dt, run.dt_s, run.n_steps + 1, str(args.wind_file))
         _check_wind_samples(held, f"--wind-file: {args.wind_file}")
         return held[None, :]
@@ -254,6 +255,7 @@ def check_model_numbers(args: argparse.Namespace) -> RunSettings:
                                     ("--wave-gamma", "peak_enhancement", args.wave_gamma, "")):
         if value is not None:
             check_field(EnvironmentFields, name, value, flag, unit)
+    _check_sea_state_flags(args)
     for flag, name, value in (("--duration", "duration_s", args.duration), ("--spin-up", "spin_up_s", args.spin_up),
                               ("--dt", "dt_s", args.dt), ("--output-dt", "output_dt_s", args.output_dt)):
         check_field(RunFields, name, value, flag, "s")
@@ -263,6 +265,23 @@ def check_model_numbers(args: argparse.Namespace) -> RunSettings:
         name, sep, rest = str(exc).partition(": ")
         flag = {"duration": "--duration", "spin_up": "--spin-up", "dt": "--dt", "output_dt": "--output-dt"}.get(name)
         raise FowtInputError(f"{flag}: {rest}" if sep and flag else str(exc)) from None
+
+
+def _check_sea_state_flags(args: argparse.Namespace) -> None:
+    """The sea-state flags together: --wave-hs with --wave-tp, a sea that can exist, no U_19.5 beside it."""
+    if (args.wave_hs is None) != (args.wave_tp is None):
+        missing, given = ("--wave-tp", "--wave-hs") if args.wave_tp is None else ("--wave-hs", "--wave-tp")
+        raise FowtInputError(f"{missing}: missing; {given} needs it (a sea state is both --wave-hs and --wave-tp)")
+    if args.wave_hs is None:
+        if args.wave_gamma is not None:
+            raise FowtInputError(f"--wave-gamma: {args.wave_gamma:g} is not allowed without --wave-hs and --wave-tp")
+        return
+    if args.wave_reference_wind is not None:
+        raise FowtInputError(
+            f"--wave-reference-wind: {args.wave_reference_wind:g} m/s is not allowed with a sea state "
+            "(--wave-hs, --wave-tp); give one or the other"
+        )
+    check_steepness(args.wave_hs, args.wave_tp, "--wave-hs", "--wave-tp")
 
 
 def environment_from_args(args: argparse.Namespace) -> Environment:

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import struct
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -122,3 +126,77 @@ def test_a_file_too_short_for_the_run(tmp_path):
 def test_unknown_average(tmp_path):
     path = write_bts(tmp_path / "wind.bts")
     one_line_error(lambda: read_bts_wind(path, "blade"), "average 'blade'", "hub, disk")
+
+
+# --- sizes checked before anything is allocated -----------------------------------------------
+
+_STEPS_OFFSET = 2 + 3 * 4  # the header's nt (int32) follows ID (int16), nz, ny and nTwr (int32)
+
+
+def _with_steps(data: bytes, n_steps: int) -> bytes:
+    return data[:_STEPS_OFFSET] + struct.pack("<l", n_steps) + data[_STEPS_OFFSET + 4:]
+
+
+def test_a_small_file_claiming_a_huge_grid_is_refused_before_reading(tmp_path):
+    """A 60 kB file whose header claims 2**31 - 1 steps: openfast_io would allocate ~17 GB for its header alone.
+
+    Run as ``fowt simulate`` under a 2 GiB address-space limit, so that an allocation of the
+    header's sizes fails fast (a traceback) instead of filling the machine's memory.
+    """
+    resource = pytest.importorskip("resource")
+    data = write_bts(tmp_path / "wind.bts").read_bytes()
+    huge = tmp_path / "huge.bts"
+    huge.write_bytes(_with_steps(data, 2**31 - 1))
+    assert huge.stat().st_size < 70_000
+
+    def limit_memory():
+        resource.setrlimit(resource.RLIMIT_AS, (2 * 2**30, 2 * 2**30))
+
+    result = subprocess.run(
+        [sys.executable, "-m", "fowt", "simulate", "--wind-file", str(huge), "--out", str(tmp_path / "x.nc")],
+        capture_output=True, text=True, timeout=120, preexec_fn=limit_memory, check=False,
+    )
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 2 and len(lines) == 1, result.stderr
+    assert "wind file" in lines[0] and "huge.bts" in lines[0] and "truncated" in lines[0], lines[0]
+    assert "2147483647 steps" in lines[0] and "Traceback" not in result.stderr
+
+
+def test_the_header_is_checked_before_openfast_io_reads_it(tmp_path, monkeypatch):
+    data = write_bts(tmp_path / "wind.bts").read_bytes()
+    huge = tmp_path / "huge.bts"
+    huge.write_bytes(_with_steps(data, 2**31 - 1))
+
+    def never(*args, **kwargs):
+        raise AssertionError("openfast_io read a file whose sizes do not add up")
+
+    monkeypatch.setattr(turbsim_file.TurbSimFile, "read", never)
+    one_line_error(lambda: wind.read_wind_series(huge), "huge.bts", "truncated", "2147483647 steps", "needs")
+
+
+def test_an_empty_file_is_named_in_one_line(tmp_path):
+    empty = tmp_path / "empty.bts"
+    empty.write_bytes(b"")
+    one_line_error(lambda: wind.read_wind_series(empty), "wind file", "empty.bts", "is empty (0 bytes)")
+    two = tmp_path / "two.bts"
+    two.write_bytes(b"\x07")
+    one_line_error(lambda: wind.read_wind_series(two), "two.bts", "header is truncated")
+
+
+def test_a_description_longer_than_the_file_is_refused(tmp_path):
+    data = bytearray(write_bts(tmp_path / "wind.bts").read_bytes())
+    struct.pack_into("<l", data, 66, 10**9)  # the description's length, the header's last int32
+    long = tmp_path / "long.bts"
+    long.write_bytes(bytes(data))
+    one_line_error(lambda: wind.read_wind_series(long), "long.bts", "description length 1000000000 bytes")
+
+
+def test_a_field_beyond_the_memory_budget_is_refused_before_reading(tmp_path, monkeypatch):
+    from fowt.inputs import turbsim
+
+    path = write_bts(tmp_path / "wind.bts")
+    monkeypatch.setattr(turbsim, "BTS_MEMORY_BUDGET_BYTES", 2**20)  # the file's field takes 3*401*25*8 = 241 kB
+    wind.read_wind_series(path)
+    monkeypatch.setattr(turbsim, "BTS_MEMORY_BUDGET_BYTES", 2**17)
+    one_line_error(lambda: wind.read_wind_series(path), "wind.bts", "5 x 5 points", "401 steps", "GiB once read",
+                   "at most")

@@ -210,3 +210,24 @@ def test_iec_peak_enhancement():
 def test_bad_sea_states(hs, tp, gamma, needle):
     with pytest.raises(FowtInputError, match=needle):
         wv.SeaState(hs, tp, gamma)
+
+
+def test_a_sea_steeper_than_any_wave_is_refused_with_the_numbers():
+    """Hs 30 m at Tp 3 s: λp = g Tp²/(2π) = 14.0 m, so Hs/λp = 2.14, fifteen times the breaking limit 1/7."""
+    with pytest.raises(FowtInputError) as error:
+        wv.SeaState(30.0, 3.0, 1.0)
+    message = str(error.value)
+    for needle in ("significant_wave_height_m: 30 m at peak_period_s 3 s", "Hs/λp = 2.14", "λp = g Tp²/(2π) = 14 m",
+                   "breaking limit 1/7 ≈ 0.143", "at most 2.01 m"):
+        assert needle in message, message
+    assert "\n" not in message
+
+
+def test_the_breaking_limit_is_hs_over_the_peak_wavelength_at_one_seventh():
+    wavelength_m = 9.80665 * 8.0**2 / (2 * np.pi)  # 99.9 m
+    assert wv.peak_wavelength_m(8.0) == pytest.approx(wavelength_m)
+    wv.SeaState(0.999 * wavelength_m / 7, 8.0, 3.3)
+    with pytest.raises(FowtInputError, match="steeper than any wave"):
+        wv.SeaState(1.001 * wavelength_m / 7, 8.0, 3.3)
+    for hs, tp in ((2.5, 9.0), (6.0, 11.5), (6.0, 11.0), (4.0, 9.0)):  # the study's and the tests' seas
+        wv.SeaState(hs, tp, wv.iec_peak_enhancement(hs, tp))

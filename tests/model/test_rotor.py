@@ -410,3 +410,56 @@ def test_effective_physics_drops_nearest_lookup_only_on_a_coarse_table():
     coarse = effective_physics(PAPER, table_is_fine=False)
     assert coarse == PAPER.replace(nearest_lookup=False)
     assert effective_physics(CORRECTED, table_is_fine=False) is CORRECTED
+
+
+# --- tables no rotor can have -------------------------------------------------------------------
+
+
+def _table_with(cp_cell: float = 0.5, ct_cell: float = 1.0):
+    """A 2 x 3 table whose (TSR 3, pitch 1) cell holds the given C_p and C_t."""
+    cp = np.array([[0.1, 0.2, 0.3], [0.4, cp_cell, 0.45]])
+    ct = np.array([[0.2, 0.4, 0.6], [0.8, ct_cell, 0.9]])
+    return _rosco_text([2.0, 3.0], [0.0, 1.0, 2.0], cp, ct)
+
+
+@pytest.mark.parametrize(
+    ("cells", "needles"),
+    [
+        ({"cp_cell": 5.0}, ("C_p is 5 at TSR 3, pitch 1 deg", "1 of 6 cells", "Betz", "16/27 ≈ 0.593", "C_p <= 0.6")),
+        ({"cp_cell": 0.65}, ("C_p is 0.65", "Betz")),
+        ({"ct_cell": 4.0}, ("C_t is 4 at TSR 3, pitch 1 deg", "C_t from -10 to 3")),
+        ({"ct_cell": -40.0}, ("C_t is -40", "C_t from -10 to 3")),
+    ],
+)
+def test_a_table_beyond_betz_or_with_absurd_thrust_is_refused(tmp_path, cells, needles):
+    path = tmp_path / "Cp_Ct_Cq.mine.txt"
+    path.write_text(_table_with(**cells))
+    with pytest.raises(FowtInputError) as info:
+        load_rotor_table(path)
+    message = str(info.value)
+    assert "\n" not in message and str(path) in message and all(n in message for n in needles), message
+
+
+def test_a_netcdf_table_beyond_betz_is_refused(tmp_path):
+    grids = {"TSR_values": ("TSR_values", np.float32([1.0, 2.0])),
+             "pitch_angles": ("pitch_angles", np.float32([0.0, 1.0, 2.0]))}
+    dims = ("TSR_values", "pitch_angles")
+    cp = np.float32([[0.1, 0.2, 0.3], [0.4, 5.0, 0.5]])
+    path = tmp_path / "percent.nc"
+    _write_netcdf(path, **grids, C_p=(dims, cp), C_t=(dims, 0.5 * cp))
+    with pytest.raises(FowtInputError, match=r"percent\.nc: C_p is 5 at TSR 2, pitch 1 deg .*Betz"):
+        load_rotor_table(path)
+
+
+def test_limits_hold_at_their_values_and_the_bundled_tables_pass_without_a_warning(tmp_path, recwarn):
+    from fowt.model import rotor
+
+    path = tmp_path / "edge.txt"
+    path.write_text(_table_with(cp_cell=0.6, ct_cell=3.0))
+    load_rotor_table(path)
+    assert rotor.BETZ_LIMIT == pytest.approx(0.5926, abs=1e-4) and rotor.MAX_POWER_COEFFICIENT == 0.6
+    for name in ("aerodyn", "rosco"):
+        table = load_rotor_table(rotor_sources.BUNDLED_TABLES[name].path())
+        low, high = rotor.THRUST_COEFFICIENT_RANGE
+        assert table.cp.max() < rotor.BETZ_LIMIT and low < table.ct.min() and table.ct.max() < high
+    assert not recwarn.list

@@ -483,3 +483,99 @@ def test_snakemake_gives_check_configs_verdict_before_any_job(tmp_path, case):
     checked = _stages("check-config", *args)
     assert dry.returncode == 2 and dry.stderr.strip().splitlines()[-1] == checked.stderr.strip()
     assert not (tmp_path / "work" / "results").exists()
+
+
+# ----------------------------------------------------------------------------------------------
+# YAML fowt reads: a key given twice, an anchor inside itself (fast: in-process)
+# ----------------------------------------------------------------------------------------------
+
+TWICE = "n_trials: 40\nseed_root: 7\nn_trials: 80\n"
+NESTED_TWICE = "environment:\n  mean_wind_mps: 12\n  turbulence_class: A\n  mean_wind_mps: 14\n"
+RECURSIVE = "n_trials: 40\nphysics_overrides: &loop\n  again: *loop\n"
+ALIAS_BOMB = "".join(
+    f"{name}: &{name} [{', '.join([f'*{previous}'] * 10) if previous else ', '.join(['1'] * 10)}]\n"
+    for previous, name in zip(["", "a", "b", "c", "d", "e"], "abcdef")
+)
+
+
+def _check_config_error(path) -> str:
+    from fowt.pipeline.stages.check_config import check_config
+
+    with pytest.raises(FowtInputError) as error:
+        check_config(configfile=[str(path)])
+    message = str(error.value)
+    assert "\n" not in message and str(path) in message, message
+    return message
+
+
+@pytest.mark.parametrize(
+    "text, needles",
+    [
+        (TWICE, ("line 3", "key 'n_trials' appears twice", "first on line 1")),
+        (NESTED_TWICE, ("line 4", "key 'mean_wind_mps' appears twice", "first on line 2")),
+    ],
+    ids=["top-level", "nested"],
+)
+def test_a_key_given_twice_in_a_config_file_is_refused_naming_the_line(tmp_path, text, needles):
+    path = tmp_path / "twice.yaml"
+    path.write_text(text)
+    message = _check_config_error(path)
+    assert all(needle in message for needle in needles), message
+
+
+def test_a_merged_key_may_still_be_overridden(tmp_path, capsys):
+    from fowt.pipeline.stages.check_config import check_config, load_yaml
+
+    path = tmp_path / "merged.yaml"
+    path.write_text("environment:\n  <<: {mean_wind_mps: 12, turbulence_class: A}\n  mean_wind_mps: 14\n")
+    assert load_yaml(path) == {"environment": {"mean_wind_mps": 14, "turbulence_class": "A"}}
+    check_config(configfile=[str(path)])
+    assert "config ok" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "text, needles",
+    [
+        (RECURSIVE, ("line 3", "alias *loop", "anchor &loop (line 2)", "recursive anchors are not allowed")),
+        (ALIAS_BOMB, ("line 5", "expand to more than 100000 values")),
+    ],
+    ids=["recursive", "bomb"],
+)
+def test_an_anchor_inside_itself_or_an_alias_bomb_is_one_line(tmp_path, text, needles):
+    path = tmp_path / "anchors.yaml"
+    path.write_text(text)
+    message = _check_config_error(path)
+    assert all(needle in message for needle in needles), message
+
+
+def test_the_preflight_of_dev_study_refuses_a_key_given_twice(tmp_path, capsys):
+    from fowt.pipeline.stages.check_config import preflight
+
+    path = tmp_path / "twice.yaml"
+    path.write_text(TWICE)
+    assert preflight(["-c2", "--configfile", str(path)]) == 2
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and "twice.yaml line 3" in error and "appears twice" in error, error
+    assert preflight(["-c2"]) == 0
+
+
+def test_the_preflight_reads_the_snakefiles_default_config_as_strictly(tmp_path, monkeypatch, capsys):
+    """./dev study checks config/config.yaml (the Snakefile's default, fowt/data/config.yaml) before Snakemake."""
+    from fowt.pipeline.stages import check_config as stage
+
+    package = tmp_path / "fowt"
+    (package / "data").mkdir(parents=True)
+    (package / "data" / "config.yaml").write_text((REPO / "config" / "config.yaml").read_text() + TWICE)
+    monkeypatch.setattr(stage.resources, "files", lambda name: package)
+    assert stage.preflight(["-c2"]) == 2
+    error = capsys.readouterr().err
+    assert error.count("\n") == 1 and "config.yaml line" in error and "key 'n_trials' appears twice" in error, error
+
+
+def test_a_sea_steeper_than_any_wave_is_a_config_error_naming_its_keys():
+    sea = {"environment.significant_wave_height_m": 30.0, "environment.peak_period_s": 3.0}
+    with pytest.raises(FowtInputError) as error:
+        cfg.validate_config(with_(variant("ci.yaml"), **sea), SCHEMA, base_dir=REPO)
+    message = str(error.value)
+    assert message.startswith("config: environment.significant_wave_height_m: 30 m at peak_period_s 3 s"), message
+    assert "breaking limit 1/7" in message and "\n" not in message

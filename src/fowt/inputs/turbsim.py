@@ -3,7 +3,9 @@
 A ``.bts`` file holds the three velocity components on a y–z grid normal to the mean wind
 (y centred on the hub, z upward from the grid's bottom) at time steps dt, quantised to 16 bits
 per component. It is read with the OpenFAST project's own reader,
-``openfast_io.turbsim_file.TurbSimFile`` (the ``openfast`` extra: ``pip install 'fowt[openfast]'``).
+``openfast_io.turbsim_file.TurbSimFile`` (the ``openfast`` extra: ``pip install 'fowt[openfast]'``),
+once fowt has checked the header's sizes against the file's own size and a memory budget
+(:data:`BTS_MEMORY_BUDGET_BYTES`): that reader allocates what the header claims.
 
 The reduced model takes one wind speed per time (MODEL.md §8), so the field becomes one series:
 
@@ -38,6 +40,10 @@ BTS_IDENTIFIERS: tuple[int, ...] = (7, 8)
 #: Bytes before the header's description text: ID (int16), nz, ny, nTwr, nt (int32), dz, dy, dt,
 #: uHub, zHub, zBottom and three (scale, offset) pairs (float32), the text's length (int32).
 _FIXED_HEADER_BYTES = 2 + 4 * 4 + 6 * 4 + 6 * 4 + 4
+#: The most memory (bytes) a file's field may take once read: openfast_io holds every component of
+#: every grid and tower point as float64 (4 times the file's 16-bit values).
+BTS_MEMORY_BUDGET_BYTES = 4 * 2**30
+_FIELD_BYTES_PER_VALUE = 8
 
 
 def _reader():
@@ -50,11 +56,72 @@ def _reader():
     return TurbSimFile
 
 
+def _check_sizes(path: Path) -> None:
+    """The header's identifier, grid and text length against the file's own size, before anything is allocated.
+
+    openfast_io's reader allocates arrays of the sizes the header claims (even for the header
+    alone), so a small file claiming a huge grid would take gigabytes before it is refused: the
+    fixed header is unpacked here first, and its sizes must add up to the file's size and fit
+    :data:`BTS_MEMORY_BUDGET_BYTES` once read as float64.
+    """
+    try:
+        size = path.stat().st_size
+        with path.open("rb") as stream:
+            head = stream.read(_FIXED_HEADER_BYTES)
+    except OSError as exc:
+        raise FowtInputError(f"wind file {path}: cannot be read ({exc.strerror or type(exc).__name__})") from None
+    if size == 0:
+        raise FowtInputError(
+            f"wind file {path}: is empty (0 bytes); a TurbSim .bts file starts with a {_FIXED_HEADER_BYTES}-byte header"
+        )
+    if len(head) < 2:
+        raise FowtInputError(
+            f"wind file {path}: not a readable TurbSim .bts file (its header is truncated: {size} bytes)"
+        )
+    (identifier,) = struct.unpack_from("<h", head)
+    if identifier not in BTS_IDENTIFIERS:
+        raise FowtInputError(
+            f"wind file {path}: file identifier {identifier} is not allowed; TurbSim .bts files have "
+            f"{' or '.join(map(str, BTS_IDENTIFIERS))}"
+        )
+    if len(head) < _FIXED_HEADER_BYTES:
+        raise FowtInputError(
+            f"wind file {path}: not a readable TurbSim .bts file (its header is truncated: {size} bytes, "
+            f"while the header alone has {_FIXED_HEADER_BYTES})"
+        )
+    _, nz, ny, n_tower, nt = struct.unpack_from("<h4l", head)
+    (n_chars,) = struct.unpack_from("<l", head, _FIXED_HEADER_BYTES - 4)
+    if ny < 1 or nz < 1 or nt < 2 or n_tower < 0:
+        raise FowtInputError(
+            f"wind file {path}: grid of {ny} x {nz} points, {n_tower} tower points and {nt} time steps is not "
+            "allowed; use at least 1 x 1 points, 0 tower points and 2 time steps"
+        )
+    if not 0 <= n_chars <= size - _FIXED_HEADER_BYTES:
+        raise FowtInputError(
+            f"wind file {path}: header's description length {n_chars} bytes is not allowed in a file of {size} bytes"
+        )
+    expected = _FIXED_HEADER_BYTES + n_chars + nt * 2 * 3 * (ny * nz + n_tower)
+    if size != expected:
+        state = "truncated" if size < expected else "longer than its header says"
+        raise FowtInputError(
+            f"wind file {path}: {state}: {size} bytes, while its header's grid ({ny} x {nz} points, "
+            f"{n_tower} tower points, {nt} steps) needs {expected}"
+        )
+    in_memory = _FIELD_BYTES_PER_VALUE * 3 * nt * (ny * nz + n_tower)
+    if in_memory > BTS_MEMORY_BUDGET_BYTES:
+        raise FowtInputError(
+            f"wind file {path}: its grid ({ny} x {nz} points, {n_tower} tower points, {nt} steps) takes "
+            f"{in_memory / 2**30:.1f} GiB once read; at most {BTS_MEMORY_BUDGET_BYTES / 2**30:g} GiB is allowed "
+            "(cut the file's duration or grid)"
+        )
+
+
 def _read_header(path: Path):
-    """The file's header (no field yet), checked against the file's size."""
+    """The file's header (no field yet), its sizes checked against the file's size first."""
+    _check_sizes(path)
     turbsim_file = _reader()()
     try:
-        # The reader centres y with a mean, which warns on an empty grid; the grid is checked below.
+        # The reader centres y with a mean, which warns on an empty grid; the grid was checked above.
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             turbsim_file.read(str(path), header_only=True)
@@ -62,29 +129,9 @@ def _read_header(path: Path):
         raise FowtInputError(
             f"wind file {path}: not a readable TurbSim .bts file (its header is truncated or malformed)"
         ) from None
-    if turbsim_file["ID"] not in BTS_IDENTIFIERS:
-        raise FowtInputError(
-            f"wind file {path}: file identifier {turbsim_file['ID']} is not allowed; TurbSim .bts files have "
-            f"{' or '.join(map(str, BTS_IDENTIFIERS))}"
-        )
-    ny, nz, nt = len(turbsim_file["y"]), len(turbsim_file["z"]), len(turbsim_file["t"])
-    n_tower = len(turbsim_file["zTwr"])
-    if ny < 1 or nz < 1 or nt < 2:
-        raise FowtInputError(
-            f"wind file {path}: grid of {ny} x {nz} points and {nt} time steps is not allowed; "
-            "use at least 1 x 1 points and 2 time steps"
-        )
     dt_s = float(turbsim_file["dt"])
     if not np.isfinite(dt_s) or dt_s <= 0:
-        raise FowtInputError(f"wind file {path}: time step {dt_s!r} s is not allowed; it must be positive")
-    expected = _FIXED_HEADER_BYTES + len(turbsim_file["info"].encode()) + nt * 2 * 3 * (ny * nz + n_tower)
-    size = path.stat().st_size
-    if size != expected:
-        state = "truncated" if size < expected else "longer than its header says"
-        raise FowtInputError(
-            f"wind file {path}: {state}: {size} bytes, while its header's grid ({ny} x {nz} points, "
-            f"{n_tower} tower points, {nt} steps) needs {expected}"
-        )
+        raise FowtInputError(f"wind file {path}: time step {dt_s:g} s is not allowed; it must be positive")
     return turbsim_file
 
 

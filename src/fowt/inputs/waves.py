@@ -11,7 +11,8 @@ sums, :mod:`fowt.model.sea`); the integration kernels use an exact recurrence ov
 Two kinds of sea: the authors' fully developed sea of a reference wind U_19.5 (a float, MODEL.md
 §7), or a :class:`SeaState` given as HydroDyn gives it (WaveHs, WaveTp, WavePkShp): a JONSWAP
 spectrum of significant height Hs, peak period Tp and peak enhancement γ (Pierson–Moskowitz at
-γ = 1), synthesised over a band around its peak wide enough to hold ≥ 99 % of its variance.
+γ = 1), synthesised over a band around its peak wide enough to hold ≥ 99 % of its variance, and
+refused if it is steeper than any wave can be (Hs/λp above the breaking limit 1/7, λp = g Tp²/(2π)).
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from typing import Literal
 import numpy as np
 
 from fowt.errors import FowtInputError
+from fowt.model.constants import GRAVITY_MPS2
 from fowt.model.limits import JONSWAP_GAMMA
 from fowt.model.physics import Physics
 from fowt.model.run import positive
@@ -36,6 +38,39 @@ PHASE_METHODS: tuple[str, ...] = ("seedsequence", "numpy-legacy")
 DEFAULT_PHASE_METHOD = "seedsequence"
 #: The least share of a given sea state's variance its components must represent.
 MIN_VARIANCE_FRACTION = 0.99
+#: The steepest a wave can be before it breaks (Michell, Stokes: H/λ ≈ 0.142, within 1 % of 1/7); a
+#: sea state's Hs/λp, λp = g Tp²/(2π) the deep-water wavelength of its peak, must not exceed it.
+BREAKING_STEEPNESS = 1.0 / 7.0
+
+
+def peak_wavelength_m(peak_period_s: float) -> float:
+    """Deep-water wavelength λp = g Tp²/(2π) (m) of the peak period Tp (s), g = 9.80665 m/s²."""
+    return GRAVITY_MPS2 * peak_period_s**2 / (2.0 * math.pi)
+
+
+def check_steepness(
+    significant_wave_height_m: float,
+    peak_period_s: float,
+    hs_name: str = "significant_wave_height_m",
+    tp_name: str = "peak_period_s",
+) -> None:
+    """Refuse a sea steeper than any wave can be: Hs/λp above :data:`BREAKING_STEEPNESS` (1/7).
+
+    The one-line error names Hs and Tp as ``hs_name`` and ``tp_name`` (the config keys, or the
+    command line's flags), the steepness, the limit and the largest Hs at that Tp.
+    """
+    hs, tp = float(significant_wave_height_m), float(peak_period_s)
+    if not (math.isfinite(hs) and math.isfinite(tp) and tp > 0.0):
+        return  # not a sea state at all: the ranges of Hs and Tp refuse it
+    wavelength_m = peak_wavelength_m(tp)
+    steepness = hs / wavelength_m
+    if steepness > BREAKING_STEEPNESS:
+        raise FowtInputError(
+            f"{hs_name}: {hs:g} m at {tp_name} {tp:g} s is steeper than any wave can be: Hs/λp = "
+            f"{steepness:.3g} with λp = g Tp²/(2π) = {wavelength_m:.3g} m, above the breaking limit 1/7 ≈ "
+            f"{BREAKING_STEEPNESS:.3f}; at {tp_name} {tp:g} s at most {BREAKING_STEEPNESS * wavelength_m:.3g} m "
+            "is allowed"
+        )
 
 
 @dataclass(frozen=True)
@@ -56,6 +91,7 @@ class SeaState:
                 f"peak_enhancement: {gamma!r} is not allowed; use a number from {low:g} to {high:g} "
                 "(1 = Pierson-Moskowitz, 3.3 = mean JONSWAP)"
             )
+        check_steepness(self.significant_wave_height_m, self.peak_period_s)
 
     @property
     def peak_hz(self) -> float:

@@ -330,7 +330,9 @@ def _npy_speeds(path: Path) -> np.ndarray:
 def _check_finite(values: np.ndarray, what: str, path: Path, locate: Callable[[int], str]) -> None:
     bad = np.flatnonzero(~np.isfinite(values))
     if bad.size:
-        raise FowtInputError(f"wind file {path}: {what} at {locate(bad[0])} is {values[bad[0]]}; values must be finite")
+        raise FowtInputError(
+            f"wind file {path}: {what} at {locate(bad[0])} is {float(values[bad[0]]):.10g}; values must be finite"
+        )
 
 
 def _check_speeds(speed_mps: np.ndarray, path: Path, locate: Callable[[int], str]) -> np.ndarray:
@@ -340,7 +342,8 @@ def _check_speeds(speed_mps: np.ndarray, path: Path, locate: Callable[[int], str
     negative = np.flatnonzero(speed_mps < 0)
     if negative.size:
         raise FowtInputError(
-            f"wind file {path}: speed at {locate(negative[0])} is {speed_mps[negative[0]]} m/s; speeds must be >= 0"
+            f"wind file {path}: speed at {locate(negative[0])} is {float(speed_mps[negative[0]]):.10g} m/s; "
+            "speeds must be >= 0"
         )
     return np.ascontiguousarray(speed_mps, dtype=np.float64)
 
@@ -356,23 +359,29 @@ def _time_step_s(time_s: np.ndarray, path: Path, locate: Callable[[int], str]) -
     if step_s <= 0 or deviation[worst] > TIME_UNIFORMITY_REL * step_s:
         raise FowtInputError(
             f"wind file {path}: time is not uniformly increasing at {locate(worst + 1)} "
-            f"(step {time_s[worst + 1] - time_s[worst]!r} s, mean step {step_s!r} s)"
+            f"(step {float(time_s[worst + 1] - time_s[worst]):.10g} s, mean step {float(step_s):.10g} s)"
         )
     return float(step_s)
 
 
-def _resolve_dt(file_dt_s: float | None, dt_s: float | None, path: Path) -> float:
+def _resolve_dt(file_dt_s: float | None, dt_s: float | None, path: Path, dt_name: str) -> float:
     if file_dt_s is None:
         if dt_s is None:
-            raise FowtInputError(f"wind file {path}: has no time column; give dt_s (the sample spacing in s)")
+            raise FowtInputError(f"wind file {path}: has no time column; give {dt_name} (the sample spacing in s)")
         return dt_s
     if dt_s is not None and abs(dt_s - file_dt_s) > TIME_UNIFORMITY_REL * file_dt_s:
-        raise FowtInputError(f"wind file {path}: time step {file_dt_s!r} s disagrees with dt_s = {dt_s!r} s")
+        raise FowtInputError(
+            f"wind file {path}: time step {float(file_dt_s):.10g} s disagrees with {dt_name} {float(dt_s):.10g} s"
+        )
     return file_dt_s
 
 
 def read_wind_series(
-    path: str | os.PathLike[str], dt_s: float | None = None, bts_average: BtsAverage = "hub"
+    path: str | os.PathLike[str],
+    dt_s: float | None = None,
+    bts_average: BtsAverage = "hub",
+    *,
+    dt_name: str = "dt_s",
 ) -> tuple[np.ndarray, float]:
     """Hub wind speed (m/s, float64, sample i at t = i dt) and its sample spacing dt (s) from a file.
 
@@ -385,12 +394,13 @@ def read_wind_series(
       or whitespace separated, with at most one header line.
 
     The first sample is taken as t = 0 whatever the file's first time. ``dt_s``, when given for a file
-    with a time column, must agree with it to 1e-6 relative.
+    with a time column, must agree with it to 1e-6 relative. ``dt_name`` is what the messages call
+    ``dt_s`` (the caller's name for it, e.g. ``--wind-dt``).
     """
     path = Path(path)
     if dt_s is not None:
         try:
-            dt_s = _positive("dt_s", dt_s, "seconds")
+            dt_s = _positive(dt_name, dt_s, "seconds")
         except FowtInputError as error:
             raise FowtInputError(f"wind file {path}: {error}") from None
     suffix = path.suffix.lower()
@@ -401,10 +411,10 @@ def read_wind_series(
         raise FowtInputError(f"wind file {path}: does not exist or is not a file")
     if suffix == ".npy":
         speed = _check_speeds(_npy_speeds(path), path, lambda i: f"index {i}")
-        return speed, _resolve_dt(None, dt_s, path)
+        return speed, _resolve_dt(None, dt_s, path, dt_name)
     if suffix == ".bts":
         speed, file_dt_s = read_bts_wind(path, bts_average)
-        return _check_speeds(speed, path, lambda i: f"time step {i}"), _resolve_dt(file_dt_s, dt_s, path)
+        return _check_speeds(speed, path, lambda i: f"time step {i}"), _resolve_dt(file_dt_s, dt_s, path, dt_name)
     table, line_numbers = _text_table(path, max_header_lines=None if suffix == ".hh" else 1)
     locate = lambda i: f"line {line_numbers[i]}"  # noqa: E731
     n_columns = table.shape[1]
@@ -414,7 +424,7 @@ def read_wind_series(
         raise FowtInputError(f"wind file {path}: has {n_columns} columns; expected 1 (speed) or 2 (time, speed)")
     speed = _check_speeds(table[:, 0] if n_columns == 1 else table[:, 1], path, locate)
     file_dt_s = None if n_columns == 1 else _time_step_s(table[:, 0], path, locate)
-    return speed, _resolve_dt(file_dt_s, dt_s, path)
+    return speed, _resolve_dt(file_dt_s, dt_s, path, dt_name)
 
 
 def hold_on_steps(

@@ -12,6 +12,9 @@ dimensionless) times a blade-pitch grid (columns, degrees). Two file formats are
   variables, stored as float32. Every float32 is turned back into the short decimal the authors'
   text held (6 decimals, 2 for the pitch grid) by formatting and re-parsing it as float64.
 
+A table file whose C_p exceeds Betz's limit 16/27 (beyond :data:`MAX_POWER_COEFFICIENT`) or whose
+C_t leaves :data:`THRUST_COEFFICIENT_RANGE` anywhere in its grid is refused, naming the worst cell.
+
 Two lookups: :func:`lookup_nearest`, the authors' nearest-neighbour rule, and
 :func:`lookup_bilinear`, bilinear interpolation clamped to the grid.
 """
@@ -60,6 +63,15 @@ _NETCDF_SIGNATURES = (b"CDF\x01", b"CDF\x02", b"CDF\x05", _HDF5_SIGNATURE)
 _COEFFICIENT_DECIMALS = 6
 _TSR_DECIMALS = 6
 _PITCH_DECIMALS = 2
+
+#: Betz's limit: no rotor in an open stream extracts more than 16/27 of the wind's power.
+BETZ_LIMIT = 16.0 / 27.0
+#: The largest C_p a table file may hold: Betz's limit and a margin for a table's own rounding.
+MAX_POWER_COEFFICIENT = 0.6
+#: The C_t a table file may hold: momentum theory with Glauert's correction reaches about 2 in the
+#: turbulent-wake state, so above 3 is absurd; strongly negative C_t is normal at high pitch and
+#: high TSR (the bundled tables reach -5.0 and -2.8 there), so only below -10 is absurd.
+THRUST_COEFFICIENT_RANGE = (-10.0, 3.0)
 
 
 @dataclass(frozen=True)
@@ -151,12 +163,36 @@ def load_rotor_table(path: str | os.PathLike) -> RotorTable:
     if not path.is_file():
         raise FowtInputError(f"rotor table {path}: file not found; give an existing {ALLOWED_SUFFIXES} file")
     if suffix == ".nc":
-        return _read_netcdf(path)
+        return _check_coefficients(_read_netcdf(path))
     try:
         text = path.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise FowtInputError(f"rotor table {path}: cannot be read as text ({_one_line(exc)})") from exc
-    return _parse_rosco_text(text, str(path))
+    return _check_coefficients(_parse_rosco_text(text, str(path)))
+
+
+def _check_coefficients(table: RotorTable) -> RotorTable:
+    """Refuse a table file holding a C_p beyond Betz's limit or an absurd C_t, naming the worst cell.
+
+    Such a table is not a rotor's (coefficients in percent, C_p and C_t swapped, ...); the
+    bundled tables hold none (tests/model/test_rotor.py).
+    """
+    low_ct, high_ct = THRUST_COEFFICIENT_RANGE
+    for name, values, beyond, limit in (
+        ("C_p", table.cp, table.cp > MAX_POWER_COEFFICIENT,
+         f"no rotor exceeds Betz's limit 16/27 ≈ {BETZ_LIMIT:.3f}; allowed is C_p <= {MAX_POWER_COEFFICIENT:g}"),
+        ("C_t", table.ct, (table.ct > high_ct) | (table.ct < low_ct),
+         f"allowed is C_t from {low_ct:g} to {high_ct:g} (momentum theory gives at most about 2)"),
+    ):
+        count = int(np.count_nonzero(beyond))
+        if count:
+            excess = np.where(beyond, np.abs(values), -np.inf)
+            i, j = np.unravel_index(int(np.argmax(excess)), values.shape)
+            raise FowtInputError(
+                f"rotor table {table.source}: {name} is {float(values[i, j]):g} at TSR {float(table.tsr[i]):g}, "
+                f"pitch {float(table.pitch_deg[j]):g} deg ({count} of {values.size} cells beyond the limit); {limit}"
+            )
+    return table
 
 
 @functools.cache
