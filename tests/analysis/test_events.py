@@ -250,3 +250,84 @@ def test_event_figure(ensemble, table, tmp_path):
     assert (tmp_path / "event.png").stat().st_size > 1000 and path.endswith("event.png")
     with pytest.raises(FowtInputError):
         event_figures.plot_event(ensemble.isel(trial=[0, 1]), b, row, str(tmp_path / "x.png"))
+
+
+#: trial -> the span (s) of an injected persistent platform oscillation: cut by the record's start,
+#: by its end, spanning the whole record (0..1500 s), and inside it
+EDGE_SPANS = {0: (0.0, 700.0), 1: (800.0, 1500.0), 2: (0.0, 1500.0), 3: (400.0, 1000.0)}
+#: trial -> (starts_at_record_start, ends_at_record_end) of its event
+EDGE_FLAGS = {0: (True, False), 1: (False, True), 2: (True, True), 3: (False, False)}
+
+
+@pytest.fixture(scope="module")
+def edge_table() -> pd.DataFrame:
+    """The long-correlated events of trials whose platform oscillates 2.8 times harder over
+    EDGE_SPANS, judged against an ensemble without injections."""
+    calm = synthetic_ensemble(inject=False)
+    levels = events.normal_levels(calm, categories=["long_correlated"])
+    cases = calm.isel(trial=list(EDGE_SPANS))
+    factor = np.stack([1.0 + 1.8 * bump(*EDGE_SPANS[int(t)]) for t in cases.trial.values])
+    for name in events.EventCriteria().platform_variables:
+        median = levels.median[name]
+        scaled = median + (cases[name].values.astype(np.float64) - median) * factor
+        cases[name] = (("trial", "time"), scaled.astype(np.float32), cases[name].attrs)
+    return events.detect_events(cases, categories=["long_correlated"], levels=levels)
+
+
+def test_events_cut_by_the_record_edges_are_marked(edge_table):
+    assert list(edge_table.columns) == list(events.EVENT_COLUMNS)
+    assert set(events.RECORD_EDGE_COLUMNS) <= set(edge_table.columns)
+    assert sorted(edge_table.trial) == sorted(EDGE_SPANS), edge_table[["trial", "start_s", "end_s"]]
+    for row in edge_table.itertuples():
+        assert (row.starts_at_record_start, row.ends_at_record_end) == EDGE_FLAGS[row.trial], row
+        assert (row.start_s == T[0]) == row.starts_at_record_start
+        assert (row.end_s == T[-1]) == row.ends_at_record_end
+    assert edge_table[list(events.RECORD_EDGE_COLUMNS)].dtypes.eq(bool).all()
+    spanning = edge_table[edge_table.trial == 2].iloc[0]
+    assert spanning.duration_s == T[-1] - T[0]
+
+
+def test_record_edge_columns_read_back_from_csv(edge_table, tmp_path):
+    import csv
+
+    edge_table.to_csv(tmp_path / "events.csv", index=False)
+    record = (float(T[0]), float(T[-1]))
+    again = pd.read_csv(tmp_path / "events.csv")
+    assert again[list(events.RECORD_EDGE_COLUMNS)].dtypes.eq(bool).all()
+    with open(tmp_path / "events.csv", newline="") as handle:
+        text_rows = list(csv.DictReader(handle))  # what the workflow reads: strings
+    for frame_row, text_row in zip(again.to_dict("records"), text_rows):
+        expected = EDGE_FLAGS[int(frame_row["trial"])]
+        assert events.event_record_edges(frame_row, record) == expected
+        assert events.event_record_edges(text_row, record) == expected
+    # a row without the columns (a per-event job's parameters) is judged by its window
+    assert events.event_record_edges({"start_s": 0.0, "end_s": 700.0}, record) == (True, False)
+    assert events.event_record_edges({"start_s": 800.0, "end_s": 1500.0}, record) == (False, True)
+    assert events.event_record_edges({"start_s": 0.5, "end_s": 1499.5}, record) == (False, False)
+    assert events.event_record_edges({}, record) == (False, False)
+
+
+def test_truncation_note():
+    assert events.truncation_note(False, False) == ""
+    assert events.truncation_note(True, False) == "cut by the record's start: its duration is a lower bound"
+    assert events.truncation_note(False, True) == "cut by the record's end: its duration is a lower bound"
+    assert "spans the whole record" in events.truncation_note(True, True)
+    assert events.record_edges((0.0, 10.0), (0.0, 1500.0)) == (True, False)
+    assert events.record_edges((1400.0, 1500.0 - 1e-9), (0.0, 1500.0)) == (False, True)
+
+
+def test_event_figure_title_says_when_the_event_is_cut(ensemble, edge_table, monkeypatch, tmp_path):
+    from fowt.figures import events as event_figures
+    from fowt.figures import style
+
+    titles = {}
+    monkeypatch.setattr(style, "save_figure", lambda fig, path, **_: titles.setdefault(path, fig.get_suptitle()))
+    for row in edge_table.itertuples(index=False):
+        path = str(tmp_path / f"trial{row.trial}.png")
+        event_figures.plot_event(ensemble.sel(trial=[row.trial]), None, row._asdict(), path,
+                                 variables=["pitch"])
+    notes = {path: title.partition("\n")[2] for path, title in titles.items()}
+    assert notes[str(tmp_path / "trial0.png")] == "Cut by the record's start: its duration is a lower bound"
+    assert notes[str(tmp_path / "trial1.png")] == "Cut by the record's end: its duration is a lower bound"
+    assert "spans the whole record" in notes[str(tmp_path / "trial2.png")]
+    assert notes[str(tmp_path / "trial3.png")] == ""

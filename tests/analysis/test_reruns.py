@@ -232,3 +232,43 @@ def test_verdict_table_has_one_flat_row_per_event():
 def test_event_verdict_refuses_an_unknown_category(families):
     with pytest.raises(FowtInputError, match="category 'yaw'"):
         reruns.event_verdict(families, category="yaw")
+
+
+@pytest.mark.parametrize(
+    ("window", "flags", "note"),
+    [
+        ((0.0, 1000.0), (True, False), "the event is cut by the record's start: its duration is a lower bound"),
+        ((500.0, 1500.0), (False, True), "the event is cut by the record's end: its duration is a lower bound"),
+        ((0.0, 1500.0), (True, True), "it spans the whole record"),
+        (WINDOW, (False, False), None),
+    ],
+    ids=["start", "end", "both", "inside"],
+)
+def test_verdict_says_when_the_window_is_cut_by_the_record(window, flags, note):
+    original = trajectory(1, True)
+    label, numbers = reruns.verdict(original, [trajectory(s, True) for s in range(10, 13)],
+                                    [trajectory(s, False) for s in range(20, 23)], window)
+    assert (numbers["starts_at_record_start"], numbers["ends_at_record_end"]) == flags
+    cut = "these shares cover only its part inside the record"
+    if note is None:
+        assert "record" not in numbers["reason"]
+    else:
+        assert note in numbers["reason"] and numbers["reason"].endswith(cut)
+        assert numbers["reason"].startswith(numbers["measures"]["pitch_rate_envelope"]["reason"])
+    row = reruns.verdict_table([(label, numbers)]).iloc[0]
+    assert (row["starts_at_record_start"], row["ends_at_record_end"]) == flags
+    assert row["reason"] == numbers["reason"]
+
+
+def test_rerun_figure_title_says_when_the_window_is_cut(monkeypatch, tmp_path):
+    from fowt.figures import events as event_figures
+    from fowt.figures import style
+
+    titles = []
+    monkeypatch.setattr(style, "save_figure", lambda fig, path, **_: titles.append(fig.get_suptitle()))
+    families = {"same_wind_new_waves": xr.concat([trajectory(s, True) for s in range(10, 13)], dim="realization"),
+                "same_waves_new_wind": xr.concat([trajectory(s, False) for s in range(20, 23)], dim="realization")}
+    for window in ((1000.0, 1500.0), WINDOW):
+        event_figures.plot_reruns(trajectory(1, True), families, window, str(tmp_path / "rr.png"))
+    assert titles[0].endswith("\nThe event is cut by the record's end: its duration is a lower bound")
+    assert "record" not in titles[1]

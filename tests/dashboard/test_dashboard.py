@@ -351,6 +351,54 @@ def test_normalize_events_fills_windows_and_drops_unknown_trials(results):
         normalize_events(pd.DataFrame({"x": [1]}), results)
 
 
+def edge_events(end_s: float) -> pd.DataFrame:
+    """Events cut by the record's start, by its end (``end_s``, its last sample), spanning it, and inside it."""
+    return pd.DataFrame({"trial": [0, 1, 2, 3], "category": ["long_correlated"] * 4, "rank": [1, 2, 3, 4],
+                         "start_s": [0.0, 60.0, 0.0, 40.0], "end_s": [70.0, end_s, end_s, 80.0]})
+
+
+#: (starts_at_record_start, ends_at_record_end) of the rows of edge_events
+EDGE_FLAGS = [(True, False), (False, True), (True, True), (False, False)]
+
+
+def test_normalize_events_marks_events_cut_by_the_record(results):
+    from fowt.analysis.events import RECORD_EDGE_COLUMNS
+
+    end_s = float(results.time[-1])
+    derived = normalize_events(edge_events(end_s), results)  # a table without the columns
+    assert list(zip(*(derived[name] for name in RECORD_EDGE_COLUMNS))) == EDGE_FLAGS
+    assert derived[list(RECORD_EDGE_COLUMNS)].dtypes.eq(bool).all()
+    # the table's own columns are kept (an event the analysis saw inside the record stays so)
+    stored = edge_events(end_s).assign(starts_at_record_start=False, ends_at_record_end=[False, True, False, False])
+    kept = normalize_events(stored, results)
+    assert kept["starts_at_record_start"].tolist() == [False] * 4
+    assert kept["ends_at_record_end"].tolist() == [False, True, False, False]
+    # a table without times shows the whole run, which does not make its events cut
+    untimed = normalize_events(pd.DataFrame({"trial": [0]}), results)
+    assert not untimed.loc[0, "starts_at_record_start"] and not untimed.loc[0, "ends_at_record_end"]
+
+
+def test_events_view_says_which_events_are_cut_by_the_record(copy_results):
+    from fowt.analysis.events import RECORD_EDGE_COLUMNS
+
+    end_s = float(Results(read_catalog(copy_results)).time[-1])
+    edge_events(end_s).to_csv(copy_results / EVENT_PRODUCTS["events"], index=False)
+    build_catalog(copy_results)
+    app = Dashboard(Results(read_catalog(copy_results)))
+    view = app.events
+    app.tabs.active = 1
+    assert set(RECORD_EDGE_COLUMNS) <= set(view.widget.value.columns)
+    assert not set(RECORD_EDGE_COLUMNS) & set(view.widget.hidden_columns)
+    notes = []
+    for row in range(len(EDGE_FLAGS)):
+        view.widget.selection = [row]
+        notes.append(view.summary.object)
+    assert "**The event is cut by the record's start: its duration is a lower bound.**" in notes[0]
+    assert "**The event is cut by the record's end: its duration is a lower bound.**" in notes[1]
+    assert "spans the whole record" in notes[2]
+    assert "The event is" not in notes[3]
+
+
 def test_open_results_is_shared_until_the_catalog_changes(copy_results):
     first = open_results(copy_results)
     assert open_results(copy_results) is first

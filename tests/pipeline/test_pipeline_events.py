@@ -197,6 +197,11 @@ def test_events_table_criteria_and_levels(base):
         assert row.event_id == event_id(row.category, row.trial, row.start_s, row.end_s)
     ens = store.open_ensemble(results)
     np.testing.assert_array_equal(table["wind_seed"].astype(np.uint64), ens.wind_seed.sel(trial=table["trial"].values).values)
+    # the record-edge flags say whether the window reaches the record's first / last sample
+    first, last = float(ens["time"].values[0]), float(ens["time"].values[-1])
+    assert table["starts_at_record_start"].dtype == bool and table["ends_at_record_end"].dtype == bool
+    assert (table["starts_at_record_start"] == (table["start_s"] == first)).all()
+    assert (table["ends_at_record_end"] == (table["end_s"] == last)).all()
     criteria = json.loads((results / "events" / "criteria.json").read_text())
     assert EventCriteria.from_mapping(criteria["criteria"]) == study.events.event_criteria()
     assert criteria["top_k"] == study.events.top_k and criteria["source_config_hash"] == ens.attrs["config_hash"]
@@ -261,6 +266,10 @@ def test_reruns_verdicts_and_summary(base):
         assert column in verdicts.columns, column
     assert (verdicts["wind_share_low"] <= verdicts["wind_share"]).all()
     assert (verdicts["n_same_wind"] == r).all() and (verdicts["primary"] == "pitch_rate_envelope").all()
+    # a verdict says whether its event is cut by the record's edges, as the events table does
+    edges = ["starts_at_record_start", "ends_at_record_end"]
+    pd.testing.assert_frame_equal(verdicts.set_index("event_id").loc[chosen, edges],
+                                  table.set_index("event_id").loc[chosen, edges])
     for identifier in chosen:
         folder = results / "events" / identifier
         for family in FAMILIES:

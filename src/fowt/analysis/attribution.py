@@ -28,6 +28,9 @@ label comes from the first (primary) measure's intervals, never from a threshold
 re-run: **wind-dominant** if the interval of S_wind − S_waves lies above 0 and that of S_wind
 too; **wave-dominant** in the mirror case; otherwise **undetermined**, with the reason. Still
 water and constant wind are the limiting cases, reported with the same formula (one run each).
+A window that reaches the first or last sample of the original's record is an event cut by the
+record, of which only the part inside is measured: the result says so (``starts_at_record_start``,
+``ends_at_record_end``) and so does the reason.
 
 **Population** (:func:`population_shares`): for a random sample of trials, Y_A (the trial), Y_W
 (its wind, new waves) and Y_V (its waves, new wind) of per-trial measures give
@@ -52,7 +55,7 @@ import pandas as pd
 import xarray as xr
 
 from fowt.analysis.criteria import LABELS, AttributionRule, check_window
-from fowt.analysis.events import moving_rms
+from fowt.analysis.events import RECORD_EDGE_COLUMNS, moving_rms, record_edges, truncation_note
 from fowt.errors import FowtInputError
 
 UNDETERMINED = LABELS[2]
@@ -332,9 +335,12 @@ def event_attribution(
     or Datasets with a ``realization`` / ``run`` / ``trial`` dim, in any number (re-runs on
     another time axis are interpolated onto the original's). ``baseline``: independent trajectories
     (other trials) for the scalar measures' ensemble mean; without them the scalar shares are
-    NaN. Returns ``{"label", "reason", "primary", "window_start_s", "window_end_s", "rule",
-    "measures": {name: {...}}}``; each measure has ``wind``, ``waves``, ``difference`` (and for
-    series ``wind_total``, ``waves_total``, ``interaction``) as ``{"estimate", "low", "high"}``.
+    NaN. Returns ``{"label", "reason", "primary", "window_start_s", "window_end_s",
+    "starts_at_record_start", "ends_at_record_end", "rule", "measures": {name: {...}}}``; each
+    measure has ``wind``, ``waves``, ``difference`` (and for series ``wind_total``,
+    ``waves_total``, ``interaction``) as ``{"estimate", "low", "high"}``. The two booleans say
+    whether the window reaches the first / last sample of the original: the event is cut there,
+    the measures see only its part inside the record, and the reason ends saying so.
     """
     w = check_window(window)
     chosen = _check_measures(measures)
@@ -362,12 +368,17 @@ def event_attribution(
             rule,
         )
     primary = results[chosen[0].name]
+    edges = record_edges(w, (float(grid.time_s[0]), float(grid.time_s[-1])))
+    reason = primary["reason"]
+    if any(edges):
+        reason += f"; the event is {truncation_note(*edges)}, and these shares cover only its part inside the record"
     return {
         "label": primary["label"],
-        "reason": primary["reason"],
+        "reason": reason,
         "primary": chosen[0].name,
         "window_start_s": w[0],
         "window_end_s": w[1],
+        **dict(zip(RECORD_EDGE_COLUMNS, edges)),
         "rule": rule.to_dict(),
         "measures": results,
     }
@@ -389,9 +400,12 @@ def shares_table(attribution: Mapping[str, Any]) -> pd.DataFrame:
 def flat_numbers(attribution: Mapping[str, Any]) -> dict[str, Any]:
     """The scalar numbers of an :func:`event_attribution` result as ``<measure>_<quantity>[_low|_high]``,
     and the primary measure's as ``wind_share``, ``waves_share``, ``difference``, ``interaction``
-    (each with ``_low`` / ``_high``), ``still_water_share`` and ``constant_wind_share``."""
+    (each with ``_low`` / ``_high``), ``still_water_share`` and ``constant_wind_share``; and
+    ``starts_at_record_start`` / ``ends_at_record_end``."""
     row: dict[str, Any] = {"label": attribution["label"], "reason": attribution["reason"],
                            "primary": attribution["primary"]}
+    # a verdict stored before the record's edges were checked has no such keys: nothing is claimed
+    row.update({name: attribution[name] for name in RECORD_EDGE_COLUMNS if name in attribution})
     for name, result in attribution["measures"].items():
         row[f"{name}_label"] = result["label"]
         for key, value in result.items():

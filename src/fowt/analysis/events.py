@@ -21,6 +21,10 @@ Signals (per trial, on the ensemble's uniform time axis)
 Regions are maximal runs of samples meeting a condition; runs at most ``merge_gap_s`` apart are
 merged. A region's ``start_s`` / ``end_s`` are the times of its first / last sample.
 
+The record's edges: the output record starts after the spin-up and ends with the run, so an
+event whose window reaches its first or last sample may have begun earlier or go on later
+(:func:`record_edges`; :func:`truncation_note` words it for figures, pages and verdicts).
+
 Categories (one anomaly may be flagged in more than one)
     ``wind_drop_surge``   a rotor collapse (rotor speed ≤ (1 − ``rotor_drop_fraction``) ×
                           median) such that, from ``wind_drop_lookback_s`` before it to its end,
@@ -51,7 +55,9 @@ Categories (one anomaly may be flagged in more than one)
 
 Output of :func:`detect_events`: a DataFrame with the columns :data:`EVENT_COLUMNS`, at most
 ``top_k`` rows per category (the highest scores), ordered by category (:data:`CATEGORIES`
-order), then score (descending), trial, start; ``rank`` counts from 1 within a category. The
+order), then score (descending), trial, start; ``rank`` counts from 1 within a category.
+``starts_at_record_start`` / ``ends_at_record_end`` (booleans) say whether the window reaches the
+record's first / last sample: the event is cut there, and ``duration_s`` is a lower bound. The
 ``peak_*`` / ``min_*`` columns are measured over ``[start_s, end_s]`` alike for every category:
 ``peak_<channel>`` is the signed value where ``|channel − median|`` is largest, ``min_*`` are
 minima, ``wind_drop_mps`` the largest ``d``, ``peak_envelope_ratio`` /
@@ -96,6 +102,8 @@ EVENT_COLUMNS: tuple[str, ...] = (
     "start_s",
     "end_s",
     "duration_s",
+    "starts_at_record_start",
+    "ends_at_record_end",
     "score",
     "peak_envelope_ratio",
     "peak_pitch_envelope_ratio",
@@ -124,6 +132,11 @@ PEAK_COLUMNS: dict[str, tuple[str, str]] = {
     "peak_pitch_rate_degps": ("pitch_rate", "dev"),
     "peak_wave_elevation_m": ("wave_elevation", "dev"),
 }
+#: The columns saying that an event is cut by the record's start / end (its duration a lower bound).
+RECORD_EDGE_COLUMNS: tuple[str, str] = ("starts_at_record_start", "ends_at_record_end")
+#: How far (s) a window's end may lie inside the record and still reach its edge: event times are
+#: the record's own sample times, so only a round trip through text can move them, and by far less.
+RECORD_EDGE_TOLERANCE_S = 1e-6
 WIND, WAVES, SURGE, SURGE_RATE = "wind_speed", "wave_elevation", "surge", "surge_velocity"
 ROTOR, BLADE = "rotor_speed", "blade_pitch"
 
@@ -194,6 +207,52 @@ def regions(mask: np.ndarray, merge_gap: int = 0) -> list[tuple[int, int]]:
         else:
             merged.append([s, e])
     return [(a, b) for a, b in merged]
+
+
+# ----------------------------------------------------------------------------------------------
+# The record's edges
+# ----------------------------------------------------------------------------------------------
+
+
+def record_edges(window: tuple[float, float], record: tuple[float, float]) -> tuple[bool, bool]:
+    """``(starts_at_record_start, ends_at_record_end)``: whether ``window`` (start, end in s)
+    reaches the first / last sample time of ``record`` (first, last in s)."""
+    return (bool(float(window[0]) <= float(record[0]) + RECORD_EDGE_TOLERANCE_S),
+            bool(float(window[1]) >= float(record[1]) - RECORD_EDGE_TOLERANCE_S))
+
+
+def _stored_flag(value: Any) -> bool | None:
+    """A stored boolean (Python or NumPy, or the text ``True`` / ``False`` of a CSV) or None."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, str) and value in ("True", "False"):
+        return value == "True"
+    return None
+
+
+def event_record_edges(event: Mapping[str, Any], record: tuple[float, float]) -> tuple[bool, bool]:
+    """An events-table row's ``(starts_at_record_start, ends_at_record_end)``: its own columns,
+    or, for a row without them (a per-event job's parameters, a table written before them), its
+    window against ``record`` (the first and last sample times, s); a row without a window is
+    not cut."""
+    stored = [_stored_flag(event.get(name)) for name in RECORD_EDGE_COLUMNS]
+    if stored[0] is not None and stored[1] is not None:
+        return stored[0], stored[1]
+    return record_edges((event.get("start_s", math.nan), event.get("end_s", math.nan)), record)
+
+
+def truncation_note(starts_at_record_start: bool, ends_at_record_end: bool) -> str:
+    """What to say of an event cut by the record's edges, e.g. ``cut by the record's start: its
+    duration is a lower bound``; ``""`` for an event inside the record."""
+    if starts_at_record_start and ends_at_record_end:
+        edge = "cut by the record's start and end (it spans the whole record)"
+    elif starts_at_record_start:
+        edge = "cut by the record's start"
+    elif ends_at_record_end:
+        edge = "cut by the record's end"
+    else:
+        return ""
+    return f"{edge}: its duration is a lower bound"
 
 
 # ----------------------------------------------------------------------------------------------
@@ -432,12 +491,14 @@ def _candidate(
     seeds: Mapping[str, np.ndarray],
 ) -> dict[str, Any]:
     s = slice(i0, i1 + 1)
+    window = (float(times[i0]), float(times[i1]))
     out: dict[str, Any] = {
         "trial": trial,
         "category": category,
-        "start_s": float(times[i0]),
-        "end_s": float(times[i1]),
-        "duration_s": float(times[i1] - times[i0]),
+        "start_s": window[0],
+        "end_s": window[1],
+        "duration_s": window[1] - window[0],
+        **dict(zip(RECORD_EDGE_COLUMNS, record_edges(window, (float(times[0]), float(times[-1]))))),
         "score": float(score),
     }
     for col, key in (("peak_envelope_ratio", "platform"), ("peak_pitch_envelope_ratio", "pitch"),
@@ -630,6 +691,8 @@ def detect_events(
         if name in seed_arrays and len(table):
             table[name] = table[name].astype(seed_arrays[name].dtype)
     table["rank"] = table["rank"].astype(np.int64)
+    for name in RECORD_EDGE_COLUMNS:  # boolean even when no event is flagged
+        table[name] = table[name].astype(bool)
     table.attrs["criteria"] = criteria.to_dict()
     table.attrs["levels"] = levels.to_dict()
     table.attrs["top_k"] = int(top_k)
@@ -665,13 +728,17 @@ def event_window(event: Mapping[str, Any]) -> tuple[float, float]:
 __all__ = [
     "CATEGORIES",
     "EVENT_COLUMNS",
+    "RECORD_EDGE_COLUMNS",
     "EventCriteria",
     "NormalLevels",
     "criteria_table",
     "detect_events",
+    "event_record_edges",
     "event_window",
     "moving_rms",
     "normal_levels",
+    "record_edges",
     "regions",
+    "truncation_note",
     "wind_drop_mps",
 ]

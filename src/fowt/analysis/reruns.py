@@ -36,7 +36,9 @@ single-trajectory Datasets.
 Verdict (:func:`verdict`, :func:`event_verdict`): the shares of the anomaly that the frozen wind
 and the frozen waves reproduce, with bootstrap intervals over the R re-runs of each family, and
 the label they imply (wind-dominant, wave-dominant or undetermined, with the reason):
-:mod:`fowt.analysis.attribution`. Still water and constant wind are its limiting cases.
+:mod:`fowt.analysis.attribution`. Still water and constant wind are its limiting cases. The
+re-runs share the original's record, so an event cut by its start or end stays cut: the verdict
+says so (``starts_at_record_start``, ``ends_at_record_end`` and the end of its reason).
 :func:`shares` gives the same numbers as a table.
 
 Population (:func:`population_reruns`): for each sampled trial, one same-wind and one
@@ -365,7 +367,8 @@ def verdict(
     single-trajectory Datasets, or Datasets with a ``realization`` dim). ``options``: those of
     :func:`fowt.analysis.attribution.event_attribution` (``measures``, ``still_water``,
     ``constant_wind``, ``baseline``, ``rule``), whose result ``numbers`` is: every share with
-    its interval, the label and its reason.
+    its interval, the label and its reason, and whether the window is cut by the record's start
+    or end (``starts_at_record_start``, ``ends_at_record_end``; the reason then says so).
     """
     numbers = event_attribution(original, same_wind, same_waves, window, **options)
     return numbers["label"], numbers

@@ -416,11 +416,17 @@ def normalize_events(table: Any, results: Results | None = None) -> Any:
       time alone gives a zero-length region; nothing gives the whole run);
     - ``window_start_s`` / ``window_stop_s``: what is shown, the region widened by half its
       length and at least :data:`EVENT_CONTEXT_S` on each side (a peak time: ±
-      :data:`EVENT_WINDOW_S` / 2), clipped to the run.
+      :data:`EVENT_WINDOW_S` / 2), clipped to the run;
+    - ``starts_at_record_start`` / ``ends_at_record_end``: the event is cut by the record's start
+      / end (:data:`fowt.analysis.events.RECORD_EDGE_COLUMNS`): the table's own columns, or, for a
+      table without them, the region against the run's first and last sample (a table without
+      times: not cut).
 
     Rows whose ``trial`` is not in the ensemble are dropped and the index is reset: rows are
     addressed by position only.
     """
+    from fowt.analysis.events import RECORD_EDGE_COLUMNS, event_record_edges
+
     table = pd.DataFrame(table).copy()
     if "trial" not in table.columns:
         raise DashboardError("events: the table has no 'trial' column")
@@ -453,6 +459,13 @@ def normalize_events(table: Any, results: Results | None = None) -> Any:
     empty = table["window_stop_s"] <= table["window_start_s"]
     table.loc[empty, "window_start_s"] = t0
     table.loc[empty, "window_stop_s"] = t1
+    # a table without the columns is judged by its region; a row without a region is not cut
+    known = bool((start and stop) or peak)
+    judged = table.assign(start_s=table["event_start_s"] if known else math.nan,
+                          end_s=table["event_end_s"] if known else math.nan)
+    edges = [event_record_edges(row, (t0, t1)) for row in judged.to_dict("records")]
+    for position, name in enumerate(RECORD_EDGE_COLUMNS):
+        table[name] = np.array([pair[position] for pair in edges], dtype=bool)
     if results is not None:
         table = table[table["trial"].map(results.has_trial)]
     return table.reset_index(drop=True)

@@ -61,6 +61,10 @@ log = logging.getLogger(__name__)
 class EventsView:
     """The flagged events: a filterable table; a row shows its window, spectra and re-runs.
 
+    The table's ``starts_at_record_start`` / ``ends_at_record_end`` columns mark the events cut
+    by the record's edges, and a selected one says so above its window: its duration is a lower
+    bound.
+
     The tab is filled on its first visit (:meth:`build`); from then on every pane of the detail
     is only updated (``object``, ``visible``), never replaced. (The tabs are not ``dynamic``: a
     pane updated while its tab is detached from the page gets Panel's CDN stylesheets, which a
@@ -151,6 +155,8 @@ class EventsView:
 
     def show(self, row: int) -> None:
         """Navigate to event ``row``: the state's trial and window, and the detail below the table."""
+        from fowt.analysis.events import RECORD_EDGE_COLUMNS, truncation_note
+
         self.state.select_event(row)
         if self.state.event != row:
             return
@@ -161,10 +167,12 @@ class EventsView:
         fields = ", ".join(
             f"{k} {_fmt(v)}" for k, v in record.items() if k not in EVENT_ADDED_COLUMNS and k not in ("trial", "category")
         )
+        note = truncation_note(*(bool(record[name]) for name in RECORD_EDGE_COLUMNS))
         with pn.io.hold():
             self.summary.object = (
                 f"### Trial {trial}: {record['category']} ({region[0]:g}–{region[1]:g} s)\n\n"
-                f"Shown {window[0]:g}–{window[1]:g} s (the flagged region shaded). {fields}"
+                + (f"**The event is {note}.**\n\n" if note else "")
+                + f"Shown {window[0]:g}–{window[1]:g} s (the flagged region shaded). {fields}"
             )
             self.legend.object = legend_html(self.results, f"trial {trial}")
             self.legend.visible = True

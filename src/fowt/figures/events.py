@@ -8,12 +8,13 @@ each returns the path written. What each figure shows is listed in ``docs/events
   surge, surge rate, heave, heave rate, pitch, pitch rate, pitch acceleration; wind-drop events
   add rotor speed and blade pitch) of one trial over the ensemble's 12.5–87.5 % and
   37.5–62.5 % bands, median and min/max envelope (:func:`fowt.analysis.bands.compute_bands` layout), the
-  event window shaded.
+  event window shaded; the title says when the event is cut by the record's start or end.
 - :func:`plot_spectra`: the normalised |FFT| of the waves and of the wind, calm (blue) against
   anomalous (red) window (:func:`fowt.analysis.spectra.event_spectra`).
 - :func:`plot_reruns`: the pitch-rate envelope of the same-wind and the same-waves re-runs (their
   spread as bands, the limiting cases dashed) against the original over the window with context,
-  the raw signals on demand, and the shares with intervals (:func:`fowt.analysis.reruns.verdict`).
+  the raw signals on demand, and the shares with intervals (:func:`fowt.analysis.reruns.verdict`);
+  the title says when the window is cut by the record's start or end.
 - :func:`plot_heave_pitch`: the binned scatter(s) with percentile bands and Pearson r, and the
   conditional PDFs (:mod:`fowt.heave_pitch`).
 - :func:`plot_gev`: the per-trial extremes' histogram with the fitted GEV density, and the
@@ -28,7 +29,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from fowt.analysis.events import moving_rms
+from fowt.analysis.events import event_record_edges, moving_rms, record_edges, truncation_note
 from fowt.errors import FowtInputError
 from fowt.figures import style as plotting
 from fowt.variables import PAPER_EVENT_CHANNELS
@@ -84,7 +85,12 @@ def plot_event(
     inner: tuple[float, float] = (37.5, 62.5),
     title: str | None = None,
 ) -> str:
-    """One trial's channels over the ensemble bands, the event window ``[start_s, end_s]`` shaded."""
+    """One trial's channels over the ensemble bands, the event window ``[start_s, end_s]`` shaded.
+
+    The title says when the event is cut by the record's start or end (the event's
+    ``starts_at_record_start`` / ``ends_at_record_end``, or its window against the trajectory's
+    time axis): its duration is then a lower bound.
+    """
     traj = _one_trajectory(ensemble_trial, "event trajectory")
     if variables is None:
         names = list(EVENT_VARIABLES)
@@ -140,7 +146,8 @@ def plot_event(
             f"Trial {_get(event, 'trial', '?')}: {category} {start:g}–{end:g} s"
             + (f" (score {float(score):.3g})" if score is not None and np.isfinite(float(score)) else "")
         )
-        fig.suptitle(heading)
+        note = truncation_note(*event_record_edges(event, (float(t[0]), float(t[-1]))))
+        fig.suptitle(heading + (f"\n{note[:1].upper()}{note[1:]}" if note else ""))
         fig.legend(list(handles.values()), list(handles.keys()), loc="outside lower center", ncols=min(6, len(handles)))
         plotting.save_figure(fig, path)
     return str(path)
@@ -212,7 +219,9 @@ def plot_reruns(
     spread as bands and their median, the limiting case (still water / constant wind) dashed,
     the original as a black line, the window shaded. ``raw``: more rows with those variables'
     raw signals drawn the same way. With ``attribution`` (:func:`fowt.analysis.reruns.verdict`'s
-    numbers), a last panel with each measure's shares and intervals, and the label in the title.
+    numbers), a last panel with each measure's shares and intervals, and the label and its reason
+    in the title; without it, the title says whether the window is cut by the record's start or
+    end (the reason says so otherwise).
     """
     from fowt.figures.attribution import INPUT_STYLE, shares_panel
 
@@ -259,6 +268,8 @@ def plot_reruns(
                             f"window {a:g}–{b:g} s")
         if attribution:
             heading += f"\n{attribution['label']}: {attribution['reason']}"
+        elif any(edges := record_edges((a, b), (float(t[0]), float(t[-1])))):
+            heading += f"\nThe event is {truncation_note(*edges)}"
         fig.suptitle(heading, fontsize=8)
         plotting.save_figure(fig, path)
     return str(path)

@@ -144,8 +144,9 @@ def events(*, ensemble: str, spec_json: str, output: str, criteria: str, levels:
     store.write_text_atomic(levels, json_text({**attrs, "levels": normal.to_dict()}))
     store.write_text_atomic(output, table.to_csv(index=False))
     counts = table["category"].value_counts().to_dict() if len(table) else {}
-    log(f"events: {len(table)} flagged (top {top_k} per category: {counts}) in {time.perf_counter() - started:.1f} s "
-        f"-> {output}")
+    cut = int((table["starts_at_record_start"] | table["ends_at_record_end"]).sum())
+    log(f"events: {len(table)} flagged (top {top_k} per category: {counts}; {cut} cut by the record's start or end, "
+        f"their durations lower bounds) in {time.perf_counter() - started:.1f} s -> {output}")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -231,6 +232,7 @@ def event_spectra(*, ensemble: str, event_json: str, spec_json: str, output: str
     import xarray as xr
 
     from fowt import store
+    from fowt.analysis.events import record_edges, truncation_note
     from fowt.analysis.reruns import SimulationSetup
     from fowt.analysis.spectra import event_spectra as compute_spectra
     from fowt.analysis.spectra import find_calm_window
@@ -259,7 +261,11 @@ def event_spectra(*, ensemble: str, event_json: str, spec_json: str, output: str
         "window_end_s": {"long_name": "end of the window (output time)"},
     }
     store.write_netcdf(with_cf(ds, window_cf, "spectra"), output, attrs={**attrs, "status": "ok", "reason": ""})
-    plot_spectra(ds, figure, title=f"{title}: spectra of the anomalous and a calm window")
+    record = traj["time"].values
+    note = truncation_note(*record_edges(window, (float(record[0]), float(record[-1]))))
+    # an event cut by the record's edges has the spectrum of its part inside the record only
+    plot_spectra(ds, figure, title=f"{title}: spectra of the anomalous and a calm window"
+                 + (f"\nThe event is {note}" if note else ""))
     log(f"event spectra: {event.get(EVENT_ID_COLUMN)} calm {calm[0]:g}–{calm[1]:g} s, "
         f"r(wind) {float(ds['wind_spectral_correlation']):.2f}, r(waves) {float(ds['wave_spectral_correlation']):.2f}")
 
