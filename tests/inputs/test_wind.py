@@ -425,3 +425,15 @@ def test_hold_rejects_a_short_series():
         wind.hold_on_steps(np.ones(4), 0.1, 0.05, 0, "trial 3 wind")
     with pytest.raises(FowtInputError, match="^trial 3 wind: wind series of shape"):
         wind.hold_on_steps(np.ones((4, 2)), 0.1, 0.05, 2, "trial 3 wind")
+
+
+def test_a_small_npy_claiming_billions_of_samples_is_refused_before_reading(tmp_path):
+    from fowt.inputs.wind import read_wind_series
+
+    path = tmp_path / "huge.npy"
+    np.save(path, np.full(8, 20.0))
+    header = path.read_bytes()
+    claimed = header.replace(b"(8,)", b"(2000000000,)".ljust(4)).replace(b"'shape': (8,)", b"'shape': (2000000000,)")
+    path.write_bytes(claimed[: claimed.index(b"\n") + 1] + header[header.index(b"\n") + 1:])
+    with pytest.raises(FowtInputError, match=r"^wind file .*huge.npy: not a readable .npy array, or shorter than its header says"):
+        read_wind_series(path, 0.05)

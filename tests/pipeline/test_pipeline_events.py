@@ -483,8 +483,9 @@ def test_per_event_settings_rerun_only_the_per_event_stage(work, tmp_path, chang
 )
 def test_extremes_and_heave_pitch_settings_rerun_only_the_reductions(work, tmp_path, change, stage):
     jobs = planned_jobs(work, extra_configs=(override(tmp_path, "change", {"analysis": change}),))
-    # (the bands are written again, so the event figures drawing them are made again)
-    assert jobs == Counter({stage: 1, "event_figures": 1, "catalog": 1, "all": 1})
+    # (the bands and extremes are written again, so the event figures and the tails figure drawing
+    # them are made again)
+    assert jobs == Counter({stage: 1, "event_figures": 1, "tails_figure": 1, "catalog": 1, "all": 1})
 
 
 def test_no_selected_categories_gives_empty_stores(work, tmp_path):

@@ -39,7 +39,7 @@ import numpy as np
 
 from fowt.errors import FowtInputError
 from fowt.inputs.environment import TURBULENCE_CLASSES, WIND_MODELS
-from fowt.inputs.turbsim import BtsAverage, read_bts_wind
+from fowt.inputs.turbsim import BTS_MEMORY_BUDGET_BYTES, BtsAverage, read_bts_wind
 
 IEC_REFERENCE_INTENSITY: dict[str, float] = {"A": 0.16, "B": 0.14, "C": 0.12}
 # TurbSim/IEC rounded constants; the exact von Kármán values are 70.780... and 8/3 of it.
@@ -315,10 +315,16 @@ def _text_table(path: Path, max_header_lines: int | None) -> tuple[np.ndarray, n
 
 
 def _npy_speeds(path: Path) -> np.ndarray:
+    # Mapped, not read: a header claiming more samples than the file holds fails here, before any
+    # allocation, and the claimed size is checked against the budget before the copy.
     try:
-        array = np.load(path, allow_pickle=False)
+        array = np.load(path, allow_pickle=False, mmap_mode="r")
     except (OSError, ValueError, EOFError) as error:
-        raise FowtInputError(f"wind file {path}: not a readable .npy array ({type(error).__name__})") from None
+        raise FowtInputError(f"wind file {path}: not a readable .npy array, or shorter than its header says "
+                             f"({type(error).__name__})") from None
+    if isinstance(array, np.ndarray) and array.size * 8 > BTS_MEMORY_BUDGET_BYTES:
+        raise FowtInputError(f"wind file {path}: holds {array.size} samples ({array.size * 8 / 2**30:.3g} GiB as float64); "
+                             f"at most {BTS_MEMORY_BUDGET_BYTES / 2**30:g} GiB of wind is read")
     if not isinstance(array, np.ndarray) or array.dtype.kind not in "fiu":
         kind = array.dtype if isinstance(array, np.ndarray) else type(array).__name__
         raise FowtInputError(f"wind file {path}: holds {kind}; expected a 1-D array of real speeds (m/s)")
