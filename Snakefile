@@ -29,11 +29,16 @@ from fowt.errors import FowtInputError
 DEFAULT_CONFIG = Path(workflow.basedir) / "config" / "config.yaml"  # = fowt.pipeline.config.default_config_path()
 # Nested --config values reach Snakemake's config with every scalar a string (its YAML base
 # loader): they are resolved as a config file's would be.
-from fowt.pipeline.stages.check_config import command_line_values
+from fowt.pipeline.stages.check_config import command_line_values, load_yaml
 
 for _key in workflow.config_settings.config:
     config[_key] = command_line_values(config[_key])
-config.update(fowt.pipeline.config.merge_config(yaml.safe_load(DEFAULT_CONFIG.read_text(encoding="utf-8")), config))
+# (read strictly: a key given twice or an alias inside its own anchor is refused, naming the line)
+try:
+    config.update(fowt.pipeline.config.merge_config(load_yaml(DEFAULT_CONFIG), config))
+except FowtInputError as exc:
+    print(f"fowt: error: {' '.join(str(exc).split())}", file=sys.stderr)
+    sys.exit(2)
 
 # Validate every field (the study model fowt.pipeline.study: keys, types, ranges and the rules
 # relating them; config.schema.yaml is generated from it), and every declared study's, before any
