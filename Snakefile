@@ -54,6 +54,18 @@ for _name, _study in STUDIES.items():
     for warning in _study.warnings():
         print(f"fowt: warning: {f'studies.{_name}: ' if _name else ''}{warning}", file=sys.stderr)
 
+# A study starts only in a results/ holding nothing but fowt's own files (its products, markers,
+# temporaries, the report; each study's folder of several): anything else there is named, and the
+# run refused, unless allow_foreign_results (checked once, by the process planning the jobs).
+from fowt.pipeline.stages.check_config import check_results_folder
+
+if workflow.is_main_process:
+    try:
+        check_results_folder(allow=CONFIG.allow_foreign_results)
+    except FowtInputError as exc:
+        print(f"fowt: error: {' '.join(str(exc).split())}", file=sys.stderr)
+        sys.exit(2)
+
 from fowt.pipeline import layout
 
 # One module per study (workflow/study.smk): the config's own study alone in results/ (rules

@@ -218,3 +218,21 @@ def test_a_rotor_table_beyond_betz_is_refused_naming_the_table(tmp_path, capsys)
     error = one_line_error(capsys, "--rotor-table", str(table), *FAST, "--out", str(tmp_path / "x.nc"))
     assert f"--rotor-table: rotor table {table}: C_p is 48 at TSR 8, pitch 0 deg (4 of 4 cells" in error, error
     assert "16/27" in error and "C_p <= 0.6" in error
+
+
+@pytest.mark.parametrize("kind", ["file", "folder"])
+def test_overwrite_onto_a_users_zarr_is_one_line_and_leaves_no_temporary(tmp_path, capsys, kind):
+    """``--overwrite`` replaces an output fowt wrote; a user's file, or another program's store, named x.zarr
+    is refused in one line, before any simulation."""
+    mine = tmp_path / "x.zarr"
+    if kind == "file":
+        mine.write_text("my notes")
+    else:
+        xr.Dataset({"x": ("t", [1.0, 2.0])}).to_zarr(mine, zarr_format=3, consolidated=False)
+    before = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*"))
+    code = cli.main(["simulate", "--trials", "1", *FAST, "--out", str(mine), "--overwrite"])
+    error = capsys.readouterr().err
+    assert code == 2 and error.count("\n") == 1, error
+    assert error.startswith(f"fowt simulate: error: --out: {mine}: a {kind} fowt did not write is there"), error
+    assert "choose another name, or remove it" in error
+    assert sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*")) == before  # no temporary left

@@ -427,3 +427,29 @@ def test_a_deleted_chunk_is_named_not_read_as_nan(tmp_path):
         store.open_ensemble(tmp_path)
     done = run_verify(tmp_path)
     assert done.returncode == 1 and "pitch/c/2/0 is missing" in done.stdout
+
+
+# -- destinations fowt did not write ------------------------------------------------------------
+
+
+def test_overwrite_onto_a_file_named_zarr_is_one_line_and_leaves_no_temporary(tmp_path):
+    """A store is a folder: a user's file named ``x.zarr`` is not an output of fowt's, even with overwrite."""
+    mine = tmp_path / "x.zarr"
+    mine.write_text("my notes")
+    with pytest.raises(FowtInputError, match="a file fowt did not write is there") as error:
+        store.write_atomically(small_dataset(), mine, overwrite=True)
+    assert "\n" not in str(error.value) and str(mine) in str(error.value)
+    assert mine.read_text() == "my notes" and sorted(p.name for p in tmp_path.iterdir()) == ["x.zarr"]
+
+
+def test_a_folder_written_onto_a_plain_file_is_one_line_and_leaves_no_temporary(tmp_path):
+    """A plain file counts as fowt's output (tables, figures carry no mark), but a folder cannot replace it."""
+    plain = tmp_path / "figures"
+    plain.write_text("a file where a folder goes")
+    with pytest.raises(FowtInputError, match="cannot be replaced") as error:
+        with store.atomic_path(plain) as tmp:
+            tmp.mkdir()
+            (tmp / "a.png").write_bytes(b"png")
+    assert "\n" not in str(error.value) and str(plain) in str(error.value)
+    assert plain.read_text() == "a file where a folder goes"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["figures"]

@@ -6,7 +6,7 @@ import argparse
 import os
 import sys
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -214,14 +214,24 @@ def _sea(args: argparse.Namespace, physics: Physics, environment: Environment):
 def _check_output(path: Path, overwrite: bool) -> None:
     if path.suffix not in OUTPUT_SUFFIXES:
         raise FowtInputError(f"--out: {str(path)!r} is not allowed; the name must end in .nc or .zarr")
-    try:
-        check_destination(path, overwrite=overwrite)
-    except FowtInputError as exc:
-        raise FowtInputError(f"--out: {exc}") from None
+    _check_destination("--out", path, overwrite)
     if not path.parent.exists():
         raise FowtInputError(f"--out: folder {str(path.parent)!r} does not exist")
     if not os.access(path.parent, os.W_OK):
         raise FowtInputError(f"--out: folder {str(path.parent)!r} is not writable")
+
+
+def _check_destination(flag: str, path: Path, overwrite: bool, ours: Callable[[Path], bool] | None = None) -> None:
+    """Refuse, in one line naming ``flag``, to write ``path`` over anything fowt did not write (a plain
+    file there must also pass ``ours``: fowt's mark on that kind of file), or over an output of fowt's
+    without ``overwrite`` (:func:`fowt.store.check_destination`)."""
+    try:
+        if ours is not None and path.is_file() and not path.is_symlink() and not ours(path):
+            raise FowtInputError(f"{path}: a file fowt did not write is there; it is left as it is "
+                                 "(choose another name, or remove it)")
+        check_destination(path, overwrite=overwrite)
+    except FowtInputError as exc:
+        raise FowtInputError(f"{flag}: {exc}") from None
 
 
 def write_dataset(ds, path: Path, overwrite: bool = False) -> None:
@@ -385,6 +395,8 @@ def _compare_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--names", nargs=2, metavar=("A", "B"), help="the studies' names (default: their rotor tables)")
     p.add_argument("--output", type=Path, required=True, help="the table (.csv)")
     p.add_argument("--figure", type=Path, help="the figure (.png, .pdf or .svg)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace --output and --figure if fowt wrote them (anything else is never replaced)")
     p.add_argument("--n-boot", type=int, default=200, help="bootstrap resamples of the trials (default: %(default)s)")
     p.add_argument("--stride", type=int, default=10,
                    help="time samples thinned to every N-th inside the bootstrap (default: %(default)s)")
@@ -397,16 +409,47 @@ def _compare(args: argparse.Namespace) -> int:
 
     if args.output.suffix.lower() != ".csv":
         raise FowtInputError(f"--output: {str(args.output)!r} is not allowed; use a .csv file")
+    # Both destinations checked before any work: only a table (figure) fowt wrote is replaced, with --overwrite.
+    _check_destination("--output", args.output, args.overwrite, _is_comparison_table)
+    if args.figure is not None:
+        _check_destination("--figure", args.figure, args.overwrite, _is_matplotlib_figure)
     a, b = open_ensemble(args.a), open_ensemble(args.b)
     names = tuple(args.names) if args.names else (str(a.attrs.get("rotor_table", "a")), str(b.attrs.get("rotor_table", "b")))
     table = compare_ensembles(a.load(), b.load(), names, n_boot=args.n_boot, stride=args.stride)
-    write_text_atomic(args.output, table.to_csv(index=False, float_format="%.6g"))
+    try:
+        write_text_atomic(args.output, table.to_csv(index=False, float_format="%.6g"), overwrite=args.overwrite)
+    except FowtInputError as exc:
+        raise FowtInputError(f"--output: {exc}") from None
     if args.figure is not None:
         from fowt.figures.compare import plot_comparison
 
+        _check_destination("--figure", args.figure, args.overwrite, _is_matplotlib_figure)
         plot_comparison(table, args.figure)
     print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     return 0
+
+
+def _first_bytes(path: Path, size: int = 1 << 16) -> tuple[bytes, bytes]:
+    """The first and the last ``size`` bytes of the file ``path`` (empty if it cannot be read)."""
+    try:
+        with open(path, "rb") as handle:
+            head = handle.read(size)
+            handle.seek(max(handle.seek(0, os.SEEK_END) - size, 0))
+            return head, handle.read(size)
+    except OSError:
+        return b"", b""
+
+
+def _is_comparison_table(path: Path) -> bool:
+    """Whether ``path`` holds a table ``fowt compare`` wrote: its header is fowt.analysis.compare's."""
+    header = _first_bytes(path)[0].split(b"\n", 1)[0].decode("utf-8", errors="replace").strip()
+    return header.startswith("channel,units,statistic,") and header.endswith(
+        ",difference,relative_difference,ci_low,ci_high")
+
+
+def _is_matplotlib_figure(path: Path) -> bool:
+    """Whether ``path`` is a figure written by Matplotlib, fowt's plotting (which names itself in every format)."""
+    return any(b"matplotlib" in part.lower() for part in _first_bytes(path))
 
 
 def _export_openfast_parser(subparsers: argparse._SubParsersAction) -> None:
@@ -419,14 +462,21 @@ def _export_openfast_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("results", help="the results folder, URL or ensemble.zarr")
     p.add_argument("--trials", type=int, nargs="+", required=True, help="trial numbers")
-    p.add_argument("--output", type=Path, required=True, help="the folder of .out files")
+    p.add_argument("--output", type=Path, required=True,
+                   help="the folder of .out files (created; other files in it are left alone)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace trial files an earlier export wrote there (anything else is never replaced)")
     p.set_defaults(func=_export_openfast)
 
 
 def _export_openfast(args: argparse.Namespace) -> int:
-    from fowt.interop.openfast import export_trials
+    from fowt.interop.openfast import check_destinations, export_trials
 
-    for path in export_trials(args.results, args.trials, args.output):
+    try:  # before the ensemble is read
+        check_destinations(args.output, args.trials, overwrite=args.overwrite)
+    except FowtInputError as exc:
+        raise FowtInputError(f"--output: {exc}") from None
+    for path in export_trials(args.results, args.trials, args.output, overwrite=args.overwrite):
         print(path)
     return 0
 

@@ -181,7 +181,7 @@ def check_destination(path: str | os.PathLike, *, overwrite: bool = True) -> Non
     if path.is_dir() and not any(path.iterdir()):
         return
     if path.exists():
-        if not written_by_fowt(path):
+        if not written_by_fowt(path) or (path.suffix == ".zarr" and not path.is_dir()):  # fowt's stores are folders
             kind = "folder" if path.is_dir() else "file"
             raise FowtInputError(
                 f"{path}: a {kind} fowt did not write is there; it is left as it is (choose another name, or remove it)"
@@ -215,19 +215,22 @@ def atomic_path(path: str | os.PathLike, *, overwrite: bool = True) -> Iterator[
     except BaseException:
         _remove(tmp)
         raise
-    if tmp.is_dir() and not (tmp / "zarr.json").exists():
-        (tmp / FOLDER_MARKER).write_text("written by fowt\n", encoding="utf-8")
-    if path.exists() and path.is_dir() and any(path.iterdir()):
-        # rename(2) cannot replace a non-empty directory: move the old one aside first.
-        old = path.with_name(f"{path.name}.old-{os.getpid()}")
-        _remove(old)
-        os.replace(path, old)
-        os.replace(tmp, path)
-        _remove(old)
-    else:
-        if path.exists() and path.is_dir():
+    old = path.with_name(f"{path.name}.old-{os.getpid()}")
+    try:
+        if tmp.is_dir() and not (tmp / "zarr.json").exists():
+            (tmp / FOLDER_MARKER).write_text("written by fowt\n", encoding="utf-8")
+        if path.is_dir() and any(path.iterdir()):  # rename(2) cannot replace a non-empty directory: move it aside
+            _remove(old)
+            os.replace(path, old)
+        elif path.is_dir():
             path.rmdir()
         os.replace(tmp, path)
+    except OSError as exc:  # e.g. a folder onto a file: the temporary goes, what was there stays
+        _remove(tmp)
+        if old.exists() and not path.exists():
+            os.replace(old, path)
+        raise FowtInputError(f"{path}: cannot be replaced ({exc.strerror or exc}); it is left as it is") from None
+    _remove(old)
     _fsync_dir(path.parent)
 
 

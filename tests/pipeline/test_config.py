@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -579,3 +580,129 @@ def test_a_sea_steeper_than_any_wave_is_a_config_error_naming_its_keys():
     message = str(error.value)
     assert message.startswith("config: environment.significant_wave_height_m: 30 m at peak_period_s 3 s"), message
     assert "breaking limit 1/7" in message and "\n" not in message
+
+
+# ----------------------------------------------------------------------------------------------
+# The results folder: a study starts only in one holding nothing but fowt's own files
+# ----------------------------------------------------------------------------------------------
+
+#: A value for each kind of path field (as tests/pipeline/test_products.py fills the templates).
+FIELDS = {"simulation_hash": "0123456789abcdef", "ensemble_key": "fedcba9876543210", "sha256": "33c6c91eefbf0941" * 4,
+          "suffix": ".nc", "start": 250, "stop": 500, "event": "quiet_pitch_trial42_512.5-1000s", "family": "original"}
+
+
+def fowt_results(folder: Path, scope_names: tuple[str, ...]) -> None:
+    """Every product of the registry's scopes ``scope_names`` under ``folder``, as fowt writes them: stores
+    with their writer attribute, folder products with files and the folder marker, Snakemake's stamp."""
+    from fowt import store
+    from fowt.pipeline import products
+
+    for product in products.PRODUCTS:
+        if product.scope not in scope_names:
+            continue
+        path = folder / products.path(product.name, **{name: FIELDS[name] for name in product.fields})
+        if product.kind == products.ZARR:
+            (path / "surge" / "c").mkdir(parents=True)
+            (path / "zarr.json").write_text(json.dumps({"attributes": {store.WRITER_ATTR: store.WRITER}}))
+            (path / "surge" / "c" / "0").write_bytes(b"chunk")
+        elif product.kind == products.FOLDER:
+            (path / "sub").mkdir(parents=True)
+            for name in (store.FOLDER_MARKER, ".snakemake_timestamp", "surge_max.png", "catalog.json", "sub/item.json"):
+                (path / name).write_text("x")
+        else:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text("x")
+
+
+def _stages_in(workdir: Path, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", PREFLIGHT, *args], capture_output=True, text=True, cwd=workdir,
+                          check=False)
+
+
+def test_a_study_is_not_started_in_a_results_folder_holding_files_fowt_did_not_write(tmp_path):
+    """The user's own folder called results/: ./dev study's preflight and the Snakefile refuse in one line,
+    naming five of the files and the override, and leave every file as it was; the override starts it."""
+    results = tmp_path / "results"
+    (results / "raw").mkdir(parents=True)
+    for i in range(7):
+        (results / "raw" / f"site{i}.csv").write_text("mine")
+    (results / "notes.txt").write_text("mine")
+    (results / "seeds.csv").write_text("mine")  # a product's name: not what tells the folder is fowt's
+    before = {str(p): p.read_text() for p in results.rglob("*") if p.is_file()}
+
+    refused = _stages_in(tmp_path, "-c2")
+    assert refused.returncode == 2 and refused.stderr.count("\n") == 1, refused.stderr
+    line = refused.stderr
+    assert line.startswith("fowt: error: results/ holds files fowt did not write (results/notes.txt, "
+                           "results/raw/site0.csv, results/raw/site1.csv, results/raw/site2.csv, "
+                           "results/raw/site3.csv and more)"), line
+    assert "--config allow_foreign_results=true" in line
+    from fowt.pipeline.stages.check_config import preflight
+
+    assert preflight(["-c2", "--directory", str(tmp_path)]) == 2  # ./dev study --directory DIR looks there
+
+    dry = subprocess.run([sys.executable, "-m", "snakemake", "-n", "-c2", "-s", str(REPO / "Snakefile"),
+                          "--configfile", str(REPO / "config" / "ci.yaml")],
+                         capture_output=True, text=True, cwd=tmp_path, check=False)
+    assert dry.returncode == 2 and dry.stderr.strip().splitlines()[-1] == line.strip(), dry.stderr[-2000:]
+    assert {str(p): p.read_text() for p in results.rglob("*") if p.is_file()} == before
+    assert not (tmp_path / "logs").exists()
+
+    allowed = tmp_path / "allow.yaml"
+    allowed.write_text("allow_foreign_results: true\n")
+    assert _stages_in(tmp_path, "-c2", "--config", "allow_foreign_results=true").returncode == 0
+    assert _stages_in(tmp_path, "-c2", "--configfile", str(allowed)).returncode == 0
+    study = cfg.validate_config(cfg.merge_config(DEFAULT, {"allow_foreign_results": True}), SCHEMA)
+    assert study.allow_foreign_results and study.study_hash == cfg.validate_config(DEFAULT, SCHEMA).study_hash
+
+
+@pytest.mark.parametrize("layout", ["one study", "several studies"])
+def test_a_results_folder_of_fowt_s_own_files_is_not_refused(tmp_path, layout):
+    """Everything the pipeline writes (the registry's products, files in its folders, markers, Snakemake's
+    stamps, writers' temporaries, the report), in one study's results/ or beside several studies' folders."""
+    from fowt.pipeline import products
+    from fowt.pipeline.stages.check_config import check_results_folder, foreign_results
+
+    results = tmp_path / "results"
+    studies = [results] if layout == "one study" else [results / "paper", results / "corrected"]
+    for folder in studies:
+        fowt_results(folder, (products.STUDY, products.INPUT, products.BLOCK, products.EVENT))
+        block = folder / "blocks" / FIELDS["simulation_hash"]
+        (block / "trials-0000500-0000750.zarr.tmp-999999999" / "surge").mkdir(parents=True)  # a killed writer's
+        (folder / "figures" / ".bands.tmp-4242.png").write_text("x")
+        (folder / "figures" / ".steady.png.k2j3h4.tmp").write_text("x")
+        (folder / "events" / "new_event").mkdir()  # an empty folder Snakemake made
+    if layout == "several studies":
+        fowt_results(results, (products.COMPARISON,))
+    (results / "report.html").write_text("<html></html>")
+    (results / "old-product.zarr").mkdir()  # a store fowt wrote under a name the registry no longer has
+    (results / "old-product.zarr" / "zarr.json").write_text(json.dumps({"attributes": {"fowt_version": "0.1"}}))
+    assert foreign_results(results) == []
+    check_results_folder(results)
+    assert _stages_in(tmp_path, "-c2").returncode == 0
+
+    (studies[-1] / "figures" / "my-plot.png").write_text("mine")
+    expected = f"{studies[-1].relative_to(results)}/figures/my-plot.png".removeprefix("./")
+    assert foreign_results(results) == [expected]
+
+
+@pytest.mark.slow
+def test_a_study_re_runs_in_the_results_of_its_last_run_but_not_beside_a_users_file(tmp_path_factory, tmp_path):
+    """The ci.yaml study's own results/ (and the report of it) is never refused; one file of the user's is."""
+    from collections import Counter
+
+    from test_pipeline import base_run, copy_workdir, planned_jobs, snakemake
+
+    from fowt.pipeline.stages.check_config import foreign_results, preflight
+
+    work = copy_workdir(base_run(tmp_path_factory), tmp_path / "work")
+    (work / "results" / "report.html").write_text("<html></html>")  # what `snakemake --report results/report.html` adds
+    assert foreign_results(work / "results") == []
+    assert preflight(["-c2", "--directory", str(work)]) == 0
+    assert planned_jobs(work) == Counter()
+
+    (work / "results" / "figures" / "my-sketch.png").write_text("mine")
+    refused = snakemake(work, "--cores", "2", check=False)
+    assert refused.returncode == 2 and "results/figures/my-sketch.png" in refused.stderr.strip().splitlines()[-1]
+    assert (work / "results" / "figures" / "my-sketch.png").read_text() == "mine"
+    assert planned_jobs(work, "--config", "allow_foreign_results=true") == Counter()

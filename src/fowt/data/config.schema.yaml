@@ -244,6 +244,12 @@ properties:
     type: string
     enum: [stop, exclude]
     default: stop
+  allow_foreign_results:
+    description: 'Start the study even if results/ (results/<name>/ of several studies) holds files fowt did not
+      write (false: the run is refused, naming a few; a study may replace or delete what is in its results folder).
+      Not hashed.'
+    type: boolean
+    default: false
   analysis:
     description: Settings of the analyses; changing them never re-runs a simulation.
     type: object

@@ -55,6 +55,10 @@ threads: 1
 # job with an error naming it, or exclude it (values NaN, trial and reason recorded in the store,
 # left out of every statistic, the count in the logs). Not hashed (docs/pipeline.md).
 diverged_trials: stop
+# A study starts in a results/ that holds only fowt's own files; with files fowt did not write there
+# (which a run may replace or delete) it is refused, naming a few, unless this is true
+# (or --config allow_foreign_results=true). Not hashed (docs/pipeline.md).
+allow_foreign_results: false
 
 # Analyses: changing these re-runs only the analysis that uses them, never a simulation.
 analysis:

@@ -65,22 +65,61 @@ def trial_file(output: str | os.PathLike, trial: int) -> Path:
     return Path(output) / f"trial{int(trial):07d}.out"
 
 
-def export_trials(results: str | os.PathLike, trials: Sequence[int], output: str | os.PathLike) -> list[Path]:
+#: How the first line of every file :func:`export_trials` writes begins (what marks it as fowt's).
+HEADER_START = "fowt "
+HEADER_MODEL = "reduced Betti model"
+
+
+def written_by_export(path: str | os.PathLike) -> bool:
+    """Whether the file ``path`` is one :func:`export_trials` wrote (its first line says so)."""
+    try:
+        with open(path, "rb") as handle:
+            first = handle.read(4096).split(b"\n", 1)[0].decode("utf-8", errors="replace")
+    except OSError:
+        return False
+    return first.startswith(HEADER_START) and HEADER_MODEL in first
+
+
+def check_destinations(output: str | os.PathLike, trials: Sequence[int], *, overwrite: bool = False) -> None:
+    """Refuse (one line naming the file) unless every trial's file may be written in the folder ``output``:
+    a file there is replaced only if this export wrote it and ``overwrite``; anything else, never."""
+    from fowt import store
+
+    for trial in trials:
+        path = trial_file(output, trial)
+        if path.is_file() and not path.is_symlink() and not written_by_export(path):
+            raise FowtInputError(
+                f"{path}: a file fowt did not write is there; it is left as it is (choose another folder, or remove it)"
+            )
+        store.check_destination(path, overwrite=overwrite)
+
+
+def export_trials(results: str | os.PathLike, trials: Sequence[int], output: str | os.PathLike, *,
+                  overwrite: bool = False) -> list[Path]:
     """Write each of ``trials`` of the ensemble in ``results`` (a folder, URL or ``ensemble.zarr``)
-    as an OpenFAST ASCII output file in the folder ``output``; returns the files, in order."""
+    as an OpenFAST ASCII output file in the folder ``output``; returns the files, in order.
+
+    A file already there is replaced only if an export wrote it and ``overwrite``
+    (:func:`check_destinations`, before anything is written); other files in ``output`` are left alone.
+    """
     from fowt import store
     from fowt.analysis.loads import channel_block
     from fowt.model.trajectories import fowt_version
 
+    trials = list(dict.fromkeys(int(t) for t in trials))
     ensemble = store.open_ensemble(results)
     known = {int(t): i for i, t in enumerate(ensemble["trial"].values)}
     unknown = [t for t in trials if int(t) not in known]
     if unknown or not trials:
         raise FowtInputError(f"export-openfast: trials {unknown or '(none)'} are not in the ensemble "
                              f"(it has trials {min(known)}..{max(known)})")
+    check_destinations(output, trials, overwrite=overwrite)
     time_s = np.asarray(ensemble["time"].values, dtype=np.float64)
     preset = ensemble.attrs.get("physics_preset", "?")
-    Path(output).mkdir(parents=True, exist_ok=True)
+    try:
+        Path(output).mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise FowtInputError(f"{output}: the folder cannot be made ({exc.strerror or exc})") from None
     written = []
     for trial in trials:
         position = known[int(trial)]
@@ -88,13 +127,14 @@ def export_trials(results: str | os.PathLike, trials: Sequence[int], output: str
         columns = [time_s] + [channel_block(ensemble, name, rows)[0] for _, name, _ in CHANNELS]
         names = ["Time"] + [name for name, _, _ in CHANNELS]
         units = ["(s)"] + [f"({_unit(ensemble, name)})" for _, name, _ in CHANNELS]
-        header = (f"fowt {fowt_version()} trial {int(trial)} (preset {preset}): reduced Betti model of the NREL 5MW TLP\n\n"
+        header = (f"{HEADER_START}{fowt_version()} trial {int(trial)} (preset {preset}): "
+                  f"{HEADER_MODEL} of the NREL 5MW TLP\n\n"
                   + "\t".join(names) + "\n" + "\t".join(units) + "\n")
         path = trial_file(output, trial)
         body = "\n".join("\t".join(f"{v:.7E}" for v in row) for row in np.column_stack(columns))
-        store.write_text_atomic(path, header + body + "\n")
+        store.write_text_atomic(path, header + body + "\n", overwrite=overwrite)
         written.append(path)
     return written
 
 
-__all__ = ["CHANNELS", "export_trials", "trial_file"]
+__all__ = ["CHANNELS", "check_destinations", "export_trials", "trial_file", "written_by_export"]

@@ -413,6 +413,10 @@ class StudyConfig(Section):
         "stop", description="A trial that leaves the model's envelope stops its job with an error naming it (stop), "
         "or is excluded: its values NaN, its trial and reason in the store, left out of every statistic (exclude). "
         "Not part of the simulation hash: a block is the same either way unless a trial diverged.")
+    allow_foreign_results: bool = Field(
+        False, description="Start the study even if results/ (results/<name>/ of several studies) holds files "
+        "fowt did not write (false: the run is refused, naming a few; a study may replace or delete what is in "
+        "its results folder). Not hashed.")
     analysis: AnalysisSettings
     studies: Annotated[Mapping[str, StudyVariant], AfterValidator(_study_names)] = Field(
         default_factory=dict,

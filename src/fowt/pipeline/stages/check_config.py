@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
 import os
+import re
 import sys
 from collections.abc import Sequence
 from importlib import resources
@@ -174,26 +176,138 @@ def preflight(argv: Sequence[str]) -> int:
     """Check the config arguments of a Snakemake command line before Snakemake parses them, with the
     same verdicts in one line: the default config and every ``--configfile`` a YAML mapping that
     :func:`load_yaml` reads (no key twice, no recursive anchor), every ``--config`` entry
-    ``KEY=VALUE`` with a top-level key. Returns the exit status (0: let Snakemake run)."""
+    ``KEY=VALUE`` with a top-level key; then the results folder of the working directory
+    (``--directory``) as the Snakefile checks it (:func:`check_results_folder`). Returns the exit
+    status (0: let Snakemake run)."""
     import argparse
+
+    import yaml
 
     parser = argparse.ArgumentParser(add_help=False)
     parser.add_argument("--configfile", "--configfiles", nargs="+", action="extend", default=[])
     parser.add_argument("--config", "-C", nargs="+", action="extend", default=[])
+    parser.add_argument("--directory", "-d", default=".")
     known, _ = parser.parse_known_args(list(argv))
     try:
         # The Snakefile's default config first (fowt.pipeline.config.default_config_path(), without
         # importing the study model): a key given twice there is refused before Snakemake starts.
-        load_yaml(str(resources.files("fowt").joinpath("data", "config.yaml")))
+        documents = [load_yaml(str(resources.files("fowt").joinpath("data", "config.yaml")))]
         for path in known.configfile:
-            if not isinstance(load_yaml(path), dict):
+            documents.append(load_yaml(path))
+            if not isinstance(documents[-1], dict):
                 raise FowtInputError(f"config: {path} is not a mapping of keys; a config file must be one")
+        allow = next((d[ALLOW_FOREIGN_RESULTS] for d in reversed(documents) if ALLOW_FOREIGN_RESULTS in d), False)
         for item in known.config:
-            config_entry(item)
+            key, text = config_entry(item)
+            if key == ALLOW_FOREIGN_RESULTS:
+                with contextlib.suppress(yaml.YAMLError):
+                    allow = yaml.safe_load(text)
+        check_results_folder(os.path.normpath(os.path.join(known.directory, RESULTS_FOLDER)), allow=allow is True)
     except FowtInputError as exc:
         print(f"{PROG}: error: {exc}", file=sys.stderr)
         return 2
     return 0
+
+
+# ----------------------------------------------------------------------------------------------
+# The results folder: a study starts only in one that holds nothing but fowt's own files
+# ----------------------------------------------------------------------------------------------
+
+#: The results folder of a run, relative to its working directory (fowt.pipeline.layout.RESULTS).
+RESULTS_FOLDER = "results"
+#: The config key (StudyConfig.allow_foreign_results) that lets a study start beside other files.
+ALLOW_FOREIGN_RESULTS = "allow_foreign_results"
+#: How many of the files fowt did not write the refusal names.
+FOREIGN_SHOWN = 5
+#: Files fowt or Snakemake keep beside the products: a folder's marker (fowt.store.FOLDER_MARKER),
+#: Snakemake's stamp in a folder output, and the report (``snakemake --report results/report.html``).
+OWN_NAMES = frozenset({".fowt", ".snakemake_timestamp"})
+REPORT_NAMES = frozenset({"report.html", "report.zip"})
+#: Writers' temporaries: ``<name>.tmp-<pid>`` and ``<name>.old-<pid>`` (fowt.store.atomic_path, a
+#: figure's ``.<stem>.tmp-<pid>.png``) and ``.<name>.<random>.tmp`` (fowt.figures.style.save_figure).
+TEMPORARY = re.compile(r".*\.(tmp|old)-\d+(\.\w+)?|\..+\.tmp")
+
+
+def _template_regex(template: str) -> re.Pattern[str]:
+    """A product path template (``events/{event}/reruns``) as a regular expression, a field within one component."""
+    pieces = re.split(r"\{[^}]*\}", template)
+    return re.compile("[^/]+".join(re.escape(piece) for piece in pieces))
+
+
+@functools.cache
+def _fowt_layout() -> tuple[tuple[re.Pattern[str], ...], tuple[re.Pattern[str], ...]]:
+    """(the products beside the studies' folders, the folders the products of a study lie in)."""
+    from fowt.pipeline import products
+
+    beside = tuple(_template_regex(p.path) for p in products.of_scope(products.COMPARISON))
+    parents = {"/".join(p.path.split("/")[:depth])
+               for p in products.PRODUCTS for depth in range(1, p.path.count("/") + 1)}
+    return beside, tuple(_template_regex(parent) for parent in sorted(parents))
+
+
+def _empty(folder: str) -> bool:
+    with os.scandir(folder) as entries:
+        return next(entries, None) is None
+
+
+def foreign_results(results: str | os.PathLike, limit: int = FOREIGN_SHOWN + 1) -> list[str]:
+    """Up to ``limit`` entries of the folder ``results`` (paths relative to it; a folder's end in ``/``)
+    that are neither fowt's products nor written by fowt, in name order.
+
+    fowt's: a path :func:`fowt.pipeline.products.identify` names, with whatever lies inside it; the
+    folders those paths lie in; the products beside the studies' folders of a run of several studies
+    (``studies.json``, ``comparison/``, ``catalog/``) and each study's folder, checked as a results folder
+    of its own; a store or folder marked as fowt's (:func:`fowt.store.written_by_fowt`); fowt's markers,
+    Snakemake's stamps, writers' temporaries and the report. Empty folders are nobody's.
+    """
+    from fowt.pipeline import products
+    from fowt.store import written_by_fowt
+
+    beside, parents = _fowt_layout()
+    found: list[str] = []
+
+    def visit(folder: str, shown: str, relative: str, top: bool, beside_studies: bool) -> None:
+        for entry in sorted(os.scandir(folder), key=lambda e: e.name):
+            if len(found) >= limit:
+                return
+            name, path = entry.name, f"{relative}{entry.name}"
+            if name in OWN_NAMES or TEMPORARY.fullmatch(name) or (top and name in REPORT_NAMES):
+                continue
+            if products.identify(path) is not None or (beside_studies and any(r.fullmatch(path) for r in beside)):
+                continue
+            if not entry.is_dir(follow_symlinks=False):
+                found.append(f"{shown}{name}")
+            elif any(r.fullmatch(path) for r in parents):
+                visit(entry.path, f"{shown}{name}/", f"{path}/", False, beside_studies)
+            elif written_by_fowt(entry.path) or _empty(entry.path):
+                continue
+            elif top:  # a study's folder of a run of several studies: a results folder of its own
+                visit(entry.path, f"{shown}{name}/", "", False, False)
+            else:
+                found.append(f"{shown}{name}/")
+
+    visit(os.fspath(results), "", "", True, True)
+    return found
+
+
+def check_results_folder(results: str | os.PathLike = RESULTS_FOLDER, *, allow: bool = False) -> None:
+    """Refuse, in one line listing a few of them, to start a study in ``results`` if it holds files
+    fowt did not write (:func:`foreign_results`): a study replaces what lies at its products' paths
+    and deletes what is in its folders. ``allow`` (``allow_foreign_results``) starts it all the same."""
+    if allow or not os.path.isdir(results):
+        return
+    try:
+        found = foreign_results(results)
+    except OSError as exc:
+        raise FowtInputError(f"results: cannot read {results} ({exc.strerror or exc})") from None
+    if found:
+        shown = ", ".join(os.path.join(results, path) for path in found[:FOREIGN_SHOWN])
+        more = " and more" if len(found) > FOREIGN_SHOWN else ""
+        raise FowtInputError(
+            f"{results}/ holds files fowt did not write ({shown}{more}), and a study may replace or "
+            f"delete what is in its results folder; move them elsewhere, or start anyway with "
+            f"--config {ALLOW_FOREIGN_RESULTS}=true"
+        )
 
 
 def config_entry(item: str) -> tuple[str, str]:
