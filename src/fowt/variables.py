@@ -46,6 +46,27 @@ PAPER_ACCELERATION_ATTRS: dict[str, str] = {
 }
 
 
+#: What a reader must know to read a channel that its name does not say, one sentence each (to
+#: follow the channel's name and a colon): its sign convention, or what the paper preset stores
+#: in its place (docs/physics.md, Q8 and Q9). The figures' captions and the dashboard's panels
+#: show these whole, so panel titles can be plain names.
+CHANNEL_NOTES: dict[str, str] = {
+    "wave_elevation": "the sea surface at a fixed point, the platform's mean surge position.",
+    "surge": "positive downwind.",
+    "heave": "positive upward, from the rest position.",
+    "pitch_acceleration": (
+        "the paper preset's (Q9) is a one-step difference, the change of the pitch rate over one output sample, "
+        "not divided by the spacing (so in deg/s); the corrected preset's is the acceleration in deg/s²."
+    ),
+    "rotor_speed": "of the low-speed shaft.",
+    "tendon_tension": (
+        "the paper preset's (Q8) is the diagnostic −√(Q_t,ζ² + Q_t,η²)/8 with the tendon weight, negative by the "
+        "model's sign convention and not a tension; the corrected preset's is the mean axial tension per tendon, "
+        "positive."
+    ),
+}
+
+
 def cf_attrs(name: str) -> dict[str, str]:
     """The CF attributes of the output variable ``name``: ``units``, ``long_name`` and, where CF has
     one, ``standard_name``."""

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from fowt.variables import PAPER_EVENT_CHANNELS, VARIABLES
+from fowt.variables import CHANNEL_NOTES, PAPER_EVENT_CHANNELS, VARIABLES
 
 #: The nine channels of the paper's event figures, in their order.
 PAPER_CHANNELS: tuple[str, ...] = PAPER_EVENT_CHANNELS
@@ -58,7 +58,18 @@ def percentile_index(levels: np.ndarray, p: float) -> int | None:
     return int(hit[0]) if hit.size else None
 
 
+def short_name(name: str) -> str:
+    """The short name of channel ``name`` (:data:`SHORT_NAMES`, else the name with spaces)."""
+    return SHORT_NAMES.get(name, name.replace("_", " "))
+
+
 def channel_label(name: str, units: Any) -> str:
     """``"surge [m]"``: the short name of channel ``name`` and its CF unit (none for ``"1"``)."""
-    short = SHORT_NAMES.get(name, name.replace("_", " "))
+    short = short_name(name)
     return short if units in (None, "", "1") else f"{short} [{units}]"
+
+
+def channel_notes(names: Sequence[str]) -> list[str]:
+    """``"surge: positive downwind."``: the notes (:data:`fowt.variables.CHANNEL_NOTES`) of the
+    channels ``names`` that have one, in the paper's panel order."""
+    return [f"{short_name(name)}: {CHANNEL_NOTES[name]}" for name in ordered_channels(names) if name in CHANNEL_NOTES]

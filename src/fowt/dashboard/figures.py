@@ -18,6 +18,7 @@ Figures only: the views (:mod:`fowt.dashboard.views`) put them in Panel panes.
 
 from __future__ import annotations
 
+import html
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -33,11 +34,13 @@ from fowt.dashboard.channels import (
     PAPER_CHANNELS,
     band_key,
     channel_label,
+    channel_notes,
     ordered_channels,
     percentile_index,
 )
 from fowt.dashboard.data import Results
 from fowt.palette import COLORS
+from fowt.variables import CHANNEL_NOTES
 
 PANEL_HEIGHT = 135
 #: The trajectory's colour in each study shown side by side: the shown study's, the compared one's.
@@ -110,6 +113,9 @@ def channel_figure(
     number shown, -1 before any): switching trial replaces the ``value`` column only. Glyphs
     are added without selection/hover variants, which keeps the page small. ``title`` defaults
     to the channel's label; a ``y_range`` shared with another panel puts both on one scale.
+    Hovering the trajectory shows its value and the channel's note
+    (:data:`fowt.variables.CHANNEL_NOTES`, e.g. what the paper preset stores as the pitch
+    acceleration), whole: a title that long would be cut at the panel's edge.
     Returns ``(figure, source)``.
     """
     bands = (results.bands() or {}).get(name)
@@ -127,8 +133,19 @@ def channel_figure(
     for env in ("min", "max"):
         if env in data:
             fig.add_glyph(source, Line(x="time", y=env, line_color=COLORS["envelope"], line_width=0.6))
-    fig.add_glyph(source, Line(x="time", y="value", line_color=trajectory_color, line_width=0.9))
+    trajectory = fig.add_glyph(source, Line(x="time", y="value", line_color=trajectory_color, line_width=0.9))
+    tooltip = _trajectory_tooltip(results.label(name), CHANNEL_NOTES.get(name))
+    fig.add_tools(HoverTool(renderers=[trajectory], tooltips=tooltip, mode="vline"))
     return fig, source
+
+
+def _trajectory_tooltip(label: str, note: str | None) -> str:
+    """The HTML of a trajectory panel's tooltip: the value at the time, and the channel's note
+    wrapped to the tooltip's width."""
+    lines = [f"<div><b>{html.escape(label)}</b>: @value{{0.[000]}} at @time{{0.0}} s</div>"]
+    if note:
+        lines.append(f'<div style="color:#444;margin-top:3px">{html.escape(note)}</div>')
+    return f'<div style="max-width:340px;white-space:normal;font-size:11px">{"".join(lines)}</div>'
 
 
 def legend_html(results: Results, trial_label: str | Sequence[tuple[str, str]] = "trial") -> str:
@@ -158,7 +175,15 @@ def legend_html(results: Results, trial_label: str | Sequence[tuple[str, str]] =
         items.append(swatch(COLORS["envelope"], "min / max over trials", line=True))
     lines = [(trial_label, COLORS["trajectory"])] if isinstance(trial_label, str) else list(trial_label)
     items += [swatch(color, label, line=True) for label, color in lines]
-    return '<div style="font-size:12px">' + "".join(items) + "</div>"
+    return '<div style="font-size:12px">' + "".join(items) + _notes_html(results.channels) + "</div>"
+
+
+def _notes_html(names: Sequence[str]) -> str:
+    """The notes of the channels ``names`` as a line of small print (empty if none has one)."""
+    notes = channel_notes(names)
+    if not notes:
+        return ""
+    return '<div style="font-size:11px;color:#555;margin-top:4px">' + " · ".join(map(html.escape, notes)) + "</div>"
 
 
 def stack(figures: Sequence[Any], time_label: str = "time [s]") -> Any:
@@ -403,15 +428,23 @@ def event_window_figure(
 # -- the distributions tab ------------------------------------------------------------------------
 
 
+def _distribution_channels(dist: Any) -> list[str]:
+    """The channels with PDFs in the distributions product ``dist``, in the paper's order."""
+    suffix = "_hist_density"
+    return ordered_channels([str(n)[: -len(suffix)] for n in dist.data_vars if str(n).endswith(suffix)])
+
+
 def distribution_caption(dist: Any) -> str:
     n = dist.attrs.get("n_trials")
     spacing = dist.attrs.get("state_sample_spacing_s")
     bits = [f"{n} trials" if n else "", f"states every {spacing:g} s" if spacing else ""]
     detail = ", ".join(b for b in bits if b)
+    notes = channel_notes(_distribution_channels(dist))
     return (
         "### PDFs of the states and of the per-trial extremes\n\n"
         "Grey: all states pooled; red: each trial's maximum; blue: each trial's minimum. "
         "Steps: histogram; lines: Gaussian KDE." + (f" ({detail})" if detail else "")
+        + "".join(f"\n\n{note}".replace("_", r"\_") for note in notes)  # Q_t is no emphasis
     )
 
 
@@ -425,8 +458,7 @@ KIND_STYLE: dict[str, tuple[str, str]] = {
 
 def distribution_grid(results: Results, dist: Any, ncols: int = 3) -> Any:
     """One panel per variable: histogram (bars) and KDE (line) of the states, maxima and minima."""
-    suffix = "_hist_density"
-    names = ordered_channels([str(n)[: -len(suffix)] for n in dist.data_vars if str(n).endswith(suffix)])
+    names = _distribution_channels(dist)
     figures = []
     for i, name in enumerate(names):
         title = channel_label(name, dist[f"{name}_hist_edges"].attrs.get("units"))

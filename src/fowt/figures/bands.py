@@ -93,13 +93,14 @@ def plot_bands(
                 )
                 handles.setdefault(trajectory_label, h)
             ax.set_ylabel(plotting.label({"units": da.attrs.get("units")}, name), fontsize=7.5)
-            ax.set_title(plotting.panel_title(da.attrs, name))
+            ax.set_title(plotting.channel_title(name))
             if time.size > 1:
                 ax.set_xlim(time[0], time[-1])
         n_trials = bands.attrs.get("n_trials")
         heading = title or "Ensemble percentile bands across trials" + (f" (n = {n_trials})" if n_trials else "")
         fig.suptitle(heading)
         if handles:
-            fig.legend(list(handles.values()), list(handles.keys()), loc="outside lower center", ncols=len(handles))
+            fig.legend(list(handles.values()), list(handles.keys()), loc="outside right upper")
+        plotting.add_channel_notes(fig, names)
         plotting.save_figure(fig, path)
     return str(path)

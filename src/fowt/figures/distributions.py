@@ -60,12 +60,11 @@ def plot_distributions(
                 if np.any(np.isfinite(y)):
                     (line,) = ax.plot(x, y, color=color, linewidth=1.0)
                     handles.setdefault(KIND_LABELS[kind], line)
-            long_name = str(source_attrs.get("long_name", name)).replace(" (histogram bin edges)", "")
             ax.set_xlabel(plotting.label({"units": source_attrs.get("units")}, name))
             ax.set_ylabel(
                 plotting.label({"long_name": "PDF", "units": dist[f"{name}_hist_density"].attrs.get("units")})
             )
-            ax.set_title(plotting.panel_title({"long_name": long_name}, name))
+            ax.set_title(plotting.channel_title(name))
             if log_density:
                 ax.set_yscale("log")
         stride = dist.attrs.get("stride")
@@ -84,6 +83,7 @@ def plot_distributions(
         )
         fig.suptitle(heading)
         if handles:
-            fig.legend(list(handles.values()), list(handles.keys()), loc="outside lower center", ncols=min(6, len(handles)))
+            fig.legend(list(handles.values()), list(handles.keys()), loc="outside right upper")
+        plotting.add_channel_notes(fig, names)
         plotting.save_figure(fig, path)
     return str(path)

@@ -136,7 +136,7 @@ def plot_event(
             (h,) = ax.plot(t, traj[name].values, color=plotting.COLORS["trajectory"], linewidth=0.5)
             handles.setdefault(f"trial {_get(event, 'trial', '')}", h)
             attrs = traj[name].attrs
-            ax.set_title(plotting.panel_title(attrs, name))
+            ax.set_title(plotting.channel_title(name))
             ax.set_ylabel(plotting.label({"units": attrs.get("units")}, name), fontsize=7.5)
             if t.size > 1:
                 ax.set_xlim(t[0], t[-1])
@@ -148,7 +148,8 @@ def plot_event(
         )
         note = truncation_note(*event_record_edges(event, (float(t[0]), float(t[-1]))))
         fig.suptitle(heading + (f"\n{note[:1].upper()}{note[1:]}" if note else ""))
-        fig.legend(list(handles.values()), list(handles.keys()), loc="outside lower center", ncols=min(6, len(handles)))
+        fig.legend(list(handles.values()), list(handles.keys()), loc="outside right upper")
+        plotting.add_channel_notes(fig, names)
         plotting.save_figure(fig, path)
     return str(path)
 
@@ -218,10 +219,11 @@ def plot_reruns(
     the original's median) over the window with context: the R re-runs' 5–95 % and 25–75 %
     spread as bands and their median, the limiting case (still water / constant wind) dashed,
     the original as a black line, the window shaded. ``raw``: more rows with those variables'
-    raw signals drawn the same way. With ``attribution`` (:func:`fowt.analysis.reruns.verdict`'s
-    numbers), a last panel with each measure's shares and intervals, and the label and its reason
-    in the title; without it, the title says whether the window is cut by the record's start or
-    end (the reason says so otherwise).
+    raw signals drawn the same way. Each column's legend is below it. With ``attribution``
+    (:func:`fowt.analysis.reruns.verdict`'s numbers), a panel across both columns below with each
+    measure's shares and intervals, and the label and its reason in the title; without it, the
+    title says whether the window is cut by the record's start or end (the reason says so
+    otherwise).
     """
     from fowt.figures.attribution import INPUT_STYLE, shares_panel
 
@@ -237,33 +239,43 @@ def plot_reruns(
     ts = t[shown]
     half_width = max(0, round(float(rule.get("envelope_window_s", 50.0)) / (2 * float(np.median(np.diff(t))))))
     rows = [(variable, True), *((name, False) for name in raw)]
-    n_panels = 2 * len(rows) + (1 if attribution else 0)
+    row_series = []  # per row: the variable, its envelope's half-width (None: raw), the original's median and curve
+    for name, envelope in rows:
+        center = float(np.nanmedian(np.asarray(orig[name].values, dtype=float)))
+        hw = half_width if envelope else None
+        row_series.append((name, hw, center, _family_rows(orig, name, t, center, hw)[0][shown]))
+    # The traces share the time axis and the shares panel does not, so the figure is two
+    # subfigures: the two columns of traces (each with its legend below it) above the shares panel
+    # spanning the full width. A grid cell of its own would leave the panel beside it empty and
+    # the trace above it without a time label.
+    trace_height = 2.0 * len(rows) + 1.2
+    shares_height = max(1.8, 0.45 * len((attribution or {}).get("measures", ())) + 1.2)
     with plotting.style():
-        fig, axes = plotting.new_figure(n_panels, ncols=2, panel_size=(4.6, 2.0), xlabel="time [s]")
-        for r, (name, envelope) in enumerate(rows):
-            x = np.asarray(orig[name].values, dtype=float)
-            center = float(np.nanmedian(x))
-            hw = half_width if envelope else None
-            original_row = _family_rows(orig, name, t, center, hw)[0][shown]
-            for c, (heading, families) in enumerate(columns):
-                ax = axes[2 * r + c]
-                ax.axvspan(a, b, color=WINDOW_COLOR, alpha=0.5, linewidth=0, zorder=0)
-                random_family = reruns.get(families[0]) if families else None
-                limit_family = reruns.get(families[1]) if len(families) > 1 else None
+        fig = plotting.blank_figure((9.2, trace_height + (shares_height if attribution else 0.0) + 0.5))
+        if attribution:
+            traces, shares = fig.subfigures(2, 1, height_ratios=(trace_height, shares_height))
+            shares_panel(shares.subplots(), attribution)
+        else:
+            traces = fig
+        for column, (heading, families), frozen in zip(traces.subfigures(1, 2), columns, ("wind", "waves")):
+            random_family = reruns.get(families[0]) if families else None
+            limit_family = reruns.get(families[1]) if len(families) > 1 else None
+            limit_label = FAMILY_TITLES.get(families[1], "") if len(families) > 1 else ""
+            color = INPUT_STYLE[frozen]["color"]
+            axes = column.subplots(len(rows), 1, sharex=True, squeeze=False)[:, 0]
+            for ax, (name, hw, center, original_row) in zip(axes, row_series):
+                ax.axvspan(a, b, color=WINDOW_COLOR, alpha=0.5, linewidth=0, zorder=0, label="window")
                 _spread_panel(ax, ts, _family_rows(random_family, name, t, center, hw)[:, shown],
-                              _family_rows(limit_family, name, t, center, hw)[:, shown], original_row,
-                              INPUT_STYLE["wind" if c == 0 else "waves"]["color"], FAMILY_TITLES.get(
-                                  families[1], "") if len(families) > 1 else "")
-                n = random_family.sizes.get("realization", 1) if random_family is not None else 0
-                if r == 0:
-                    ax.set_title(f"{heading} (R = {n})")
-                    ax.legend(loc="upper left", fontsize=6.5)
+                              _family_rows(limit_family, name, t, center, hw)[:, shown], original_row, color,
+                              limit_label)
                 units = orig[name].attrs.get("units")
-                long_name = f"{name.replace('_', ' ')} envelope" if envelope else name.replace("_", " ")
+                long_name = f"{name.replace('_', ' ')} envelope" if hw is not None else name.replace("_", " ")
                 ax.set_ylabel(plotting.label({"long_name": long_name, "units": units}), fontsize=7.5)
                 ax.set_xlim(ts[0], ts[-1])
-        if attribution:
-            shares_panel(axes[-1], attribution)
+            axes[-1].set_xlabel("time [s]")
+            n = random_family.sizes.get("realization", 1) if random_family is not None else 0
+            column.suptitle(f"{heading} (R = {n})", fontsize=9)
+            column.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=3)
         heading = title or (f"Trial {next(iter(reruns.values())).attrs.get('event_trial', '?')}: controlled re-runs, "
                             f"window {a:g}–{b:g} s")
         if attribution:
@@ -271,6 +283,7 @@ def plot_reruns(
         elif any(edges := record_edges((a, b), (float(t[0]), float(t[-1])))):
             heading += f"\nThe event is {truncation_note(*edges)}"
         fig.suptitle(heading, fontsize=8)
+        plotting.add_channel_notes(fig, [name for name, _ in rows])
         plotting.save_figure(fig, path)
     return str(path)
 
@@ -289,7 +302,7 @@ def _binned_panel(ax: Any, binned: xr.Dataset) -> None:
     ax.set_xlabel(plotting.label({"long_name": xs.replace("_", " "), "units": binned.attrs.get("x_units")}))
     ax.set_ylabel(plotting.label({"long_name": f"{ys.replace('_', ' ')} (per bin)", "units": binned.attrs.get("y_units")}))
     ax.set_title(f"{ys} binned by {xs} ({binned.sizes['bin']} bins), r = {binned.attrs.get('pearson_r', float('nan')):.3f}")
-    ax.legend(loc="upper right")
+    plotting.legend_outside(ax)
 
 
 def _pdf_panel(ax: Any, pdfs: xr.Dataset, given: str) -> None:
@@ -312,7 +325,7 @@ def _pdf_panel(ax: Any, pdfs: xr.Dataset, given: str) -> None:
     ax.set_title(f"{response} at extreme {given} (overlap max/min {ov:.2f})")
     ax.set_xlabel(plotting.label({"long_name": response.replace("_", " "), "units": units}))
     ax.set_ylabel("PDF")
-    ax.legend(loc="upper right")
+    plotting.legend_outside(ax)
 
 
 def plot_heave_pitch(
@@ -327,12 +340,15 @@ def plot_heave_pitch(
     givens = list(pdfs["given"].values) if pdfs is not None else []
     n = len(scatters) + len(givens)
     with plotting.style():
-        fig, axes = plotting.new_figure(n, ncols=2 if n > 1 else 1, panel_size=(4.4, 3.0))
+        # each panel's legend sits to its right (off the data), hence the wide panels
+        fig, axes = plotting.new_figure(n, ncols=2 if n > 1 else 1, panel_size=(5.6, 3.0))
         for ax, ds in zip(axes, scatters):
             _binned_panel(ax, ds)
         for ax, given in zip(axes[len(scatters):], givens):
             _pdf_panel(ax, pdfs, str(given))
         fig.suptitle(title or "Are heave and pitch anomalies collocated?")
+        shown = [name for ds in scatters for name in (ds.attrs.get("x"), ds.attrs.get("y"))] + [str(g) for g in givens]
+        plotting.add_channel_notes(fig, shown)
         plotting.save_figure(fig, path)
     return str(path)
 
@@ -368,7 +384,7 @@ def plot_gev(
         ax.set_xlabel(plotting.label({"long_name": variable.replace("_", " ") or "value", "units": units}))
         ax.set_ylabel("PDF")
         ax.legend(loc="upper right")
-        ax.set_title(f"{variable} per-trial {word}")
+        ax.set_title(f"{plotting.channel_title(variable)} per-trial {word}")
         ax = axes[1]
         ordered = np.sort(sign * x)
         n = ordered.size
@@ -391,6 +407,7 @@ def plot_gev(
         ax.set_title("once in N trials")
         ax.legend(loc="best")
         fig.suptitle(title or f"Generalized extreme value fit: {variable} per-trial {word}")
+        plotting.add_channel_notes(fig, [variable])
         plotting.save_figure(fig, path)
     return str(path)
 

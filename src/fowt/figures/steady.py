@@ -47,7 +47,7 @@ def plot_steady(ds: xr.Dataset, path: str, *, title: str | None = None) -> str:
             if window and time.size > 1:
                 ax.axvspan(time[-1] - float(window), time[-1], color="0.85", alpha=0.5, linewidth=0)
             ax.set_ylabel(plotting.label({"units": ds[name].attrs.get("units")}, name))
-            ax.set_title(plotting.panel_title(ds[name].attrs, name))
+            ax.set_title(plotting.channel_title(name))
             ax.legend(loc="best", fontsize=6.5)
             if time.size > 1:
                 ax.set_xlim(time[0], time[-1])
@@ -56,5 +56,6 @@ def plot_steady(ds: xr.Dataset, path: str, *, title: str | None = None) -> str:
             + (f"\n(shaded: the last {float(window):g} s, over which the means are taken)" if window else "")
         )
         fig.suptitle(heading)
+        plotting.add_channel_notes(fig, PLOTTED)
         plotting.save_figure(fig, path)
     return str(path)

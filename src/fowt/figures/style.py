@@ -13,8 +13,9 @@ import contextlib
 import math
 import os
 import tempfile
+import textwrap
 from pathlib import Path
-from typing import Any, Iterator, Mapping
+from typing import Any, Iterable, Iterator, Mapping, Sequence
 
 import matplotlib
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -22,6 +23,7 @@ from matplotlib.figure import Figure
 
 from fowt.errors import FowtInputError
 from fowt.palette import COLORS  # noqa: F401  (the figures use plotting.COLORS)
+from fowt.variables import CHANNEL_NOTES
 from fowt.variables import VARIABLE_ORDER, inverse_units, ordered_variables  # noqa: F401  (re-exported for the figures)
 
 #: rcParams applied while a figure is built and saved.
@@ -69,10 +71,45 @@ def label(attrs: Mapping[str, Any] | Any, fallback: str = "", *, units: str | No
     return f"{name} [{unit}]"
 
 
-def panel_title(attrs: Mapping[str, Any], fallback: str, max_chars: int = 48) -> str:
-    """A panel title: the long name (or ``fallback``), shortened with an ellipsis past ``max_chars``."""
-    text = str(attrs.get("long_name") or fallback.replace("_", " "))
-    return text if len(text) <= max_chars else text[: max_chars - 1].rstrip() + "…"
+def channel_title(name: str) -> str:
+    """A channel panel's title: its name. The long names that explain a convention at length are
+    said whole by :func:`add_channel_notes`' caption instead of being cut to fit a panel."""
+    return name.replace("_", " ")
+
+
+def channel_notes(names: Iterable[str]) -> list[str]:
+    """``"surge: positive downwind."``: the :data:`fowt.variables.CHANNEL_NOTES` of ``names`` that have one."""
+    return [f"{channel_title(name)}: {CHANNEL_NOTES[name]}" for name in dict.fromkeys(names) if name in CHANNEL_NOTES]
+
+
+#: Font size of a figure's caption (below everything else).
+CAPTION_FONTSIZE = 7.0
+
+
+def add_caption(fig: Figure, lines: Sequence[str]) -> None:
+    """``lines`` under the figure, left-aligned, each wrapped to the figure's width, nothing cut.
+
+    The caption is the figure's ``supxlabel`` (the panels carry their own x labels) because
+    constrained layout reserves room for that at the bottom, so the caption never sits on an
+    axes. A figure-level legend must then not be at the bottom too: layout gives both the same
+    margin. Put it at the right (``loc="outside right upper"``).
+    """
+    if not lines:
+        return
+    # a 7 pt character is about 0.5 em wide on average; 0.9 of the figure's width leaves a margin
+    width = max(40, int(0.9 * fig.get_figwidth() * 72 / (0.5 * CAPTION_FONTSIZE)))
+    text = "\n".join(textwrap.fill(line, width, subsequent_indent="  ", break_on_hyphens=False) for line in lines)
+    fig.supxlabel(text, x=0.01, ha="left", fontsize=CAPTION_FONTSIZE, color="0.25", linespacing=1.3)
+
+
+def add_channel_notes(fig: Figure, names: Iterable[str]) -> None:
+    """A caption with the notes of the channels ``names`` (:func:`channel_notes`), if any."""
+    add_caption(fig, channel_notes(names))
+
+
+def legend_outside(ax: Any, **kwargs: Any) -> Any:
+    """The axes' legend to the right of it, top-aligned, off the data (constrained layout makes room)."""
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0, **kwargs)
 
 
 @contextlib.contextmanager
@@ -80,6 +117,14 @@ def style() -> Iterator[None]:
     """The project's rcParams, for the duration of the block."""
     with matplotlib.rc_context(STYLE):
         yield
+
+
+def blank_figure(size: tuple[float, float]) -> Figure:
+    """An empty ``size`` (inches) figure with constrained layout on the Agg canvas, for layouts
+    :func:`new_figure`'s grid cannot make (subfigures, panels spanning columns)."""
+    fig = Figure(figsize=size, layout="constrained")
+    FigureCanvasAgg(fig)
+    return fig
 
 
 def new_figure(
@@ -103,8 +148,7 @@ def new_figure(
         ncols = 1 if n_panels <= 3 else (2 if n_panels <= 8 else 3)
     ncols = max(1, min(ncols, n_panels))
     nrows = math.ceil(n_panels / ncols)
-    fig = Figure(figsize=(panel_size[0] * ncols, panel_size[1] * nrows + 0.6), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = blank_figure((panel_size[0] * ncols, panel_size[1] * nrows + 0.6))
     grid = fig.subplots(nrows, ncols, sharex=sharex, sharey=sharey, squeeze=False)
     axes = [ax for row in grid for ax in row]
     for ax in axes[n_panels:]:
