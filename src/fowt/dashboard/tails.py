@@ -194,6 +194,9 @@ class TailsView:
             f"{int(one.attrs['evaluations']):,} trials in all. The last level, **{last['level']:.4g} {score.units}**, is "
             f"exceeded with probability {last['probability']:.2g} per trial [{last['lower']:.2g}, {last['upper']:.2g}]."
             + ("" if table["reliable"].all() else " Some levels are flagged unreliable: see their note.")
+            + (f" Trials leave the model's envelope (diverge) with probability {float(one['diverged_probability']):.2g} "
+               f"[{float(one['diverged_lower']):.2g}, {float(one['diverged_upper']):.2g}] per trial."
+               if "diverged_probability" in one and float(one["diverged_probability"]) > 0 else "")
         )
         self.ccdf_pane.object = ccdf_figure(one, score, self._brute_force(score))
         self.table.value = table

@@ -50,11 +50,14 @@ def _ccdf_panel(ax: Any, one: xr.Dataset, score: Score, brute: np.ndarray | None
         ax.step(grid[seen], empirical["probability"][seen], where="post", color=BRUTE_COLOR,
                 label=f"brute force ({brute.size:,} trials, 95 %)")
         _gev_marks(ax, brute, score, table["probability"][valid])
+    if "diverged_probability" in one and float(one["diverged_probability"]) > 0:
+        ax.axhspan(float(one["diverged_lower"]), float(one["diverged_upper"]), color="0.5", alpha=0.25, linewidth=0,
+                   label=f"P(the trial diverges) = {float(one['diverged_probability']):.2g}")
     ax.set_yscale("log")
     ax.set_xlabel(f"{score.name.replace('_', ' ')} [{score.units}]")
     ax.set_ylabel("P(beyond the level) per trial")
     ax.set_title(f"How rare: {score.describe()}", loc="left")
-    ax.legend(loc="lower left" if score.sign > 0 else "lower right", frameon=False)
+    ax.legend(loc="upper right" if score.sign > 0 else "upper left", frameon=False)
 
 
 def _gev_marks(ax: Any, brute: np.ndarray, score: Score, probabilities: np.ndarray) -> None:
