@@ -79,7 +79,7 @@ def _log_z(a: float, a_low: float, a_high: float, b: float, b_low: float, b_high
     return (math.log(a) - math.log(b)) / math.hypot(*sigma)
 
 
-def compare_score(one, brute: np.ndarray, score: Score, trial_seconds: float) -> dict:
+def compare_score(one, brute: np.ndarray, score: Score, trial_seconds: float, costs: dict) -> dict:
     """The comparison of one score (module docstring)."""
     g = score.exceedance(brute)
     rows = []
@@ -127,7 +127,7 @@ def compare_score(one, brute: np.ndarray, score: Score, trial_seconds: float) ->
                 "upper_1e-6": gev["return_level_ci"][1e6][1]},
         "diverged": diverged, "last_level_diverged": bool(not np.isfinite(one["level"].values[-1])),
         "gev_brackets": bool(min(gev_high, last["level_upper"]) >= max(gev_low, last["level_lower"])),
-        "cost": {"evaluations": evaluations, "wall_s": float(one.attrs["wall_s"]), "cpu_s": float(one.attrs["cpu_s"]),
+        "cost": {"evaluations": evaluations, "wall_s": costs["wall_s"], "cpu_s": costs["cpu_s"],
                  "bruteforce_trials_for_same_cov": brute_equivalent,
                  "bruteforce_cpu_s_for_same_cov": brute_equivalent * trial_seconds},
         "attribution": attribution,
@@ -206,6 +206,11 @@ def figure(results: list[dict], sus: dict, brute: dict, path: Path) -> None:
         plotting.save_figure(fig, path)
 
 
+def run_costs(store_path: Path, score: str) -> dict:
+    """Wall and CPU seconds of a score's runs: ``fowt tails``' tails_costs.json beside the store."""
+    return json.loads((store_path.parent / "tails_costs.json").read_text(encoding="utf-8"))[score]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--bruteforce", type=Path, required=True)
@@ -227,7 +232,7 @@ def main() -> None:
             values = from_extremes(score, columns[f"max_{score.variable}"], columns[f"min_{score.variable}"])
             values = values[np.isfinite(values)]
             sus[name], brute[name] = one, values
-            results.append(compare_score(one, values, score, trial_seconds))
+            results.append(compare_score(one, values, score, trial_seconds, run_costs(path, name)))
     args.results.parent.mkdir(parents=True, exist_ok=True)
     args.results.write_text(json.dumps({"n_bruteforce": n, "scores": results}, indent=2) + "\n", encoding="utf-8")
     document = args.document.read_text(encoding="utf-8")

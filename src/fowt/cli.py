@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import warnings
@@ -36,7 +37,7 @@ from fowt.pipeline import stages
 from fowt.pipeline.fields import check_field
 from fowt.pipeline.library import EnvironmentFields, PhysicsOverrides, RunFields
 from fowt.pipeline.study import StudyConfig
-from fowt.store import check_destination, write_atomically
+from fowt.store import check_destination, write_atomically, write_text_atomic
 
 OUTPUT_SUFFIXES = (".nc", ".zarr")
 DEGREES_PER_RADIAN = 180.0 / np.pi
@@ -572,19 +573,21 @@ def cmd_tails(args: argparse.Namespace) -> int:
     environment = environment_from_args(args)
     physics = physics_from_args(args)
     table = table_from_args(args)
-    outputs = {name: args.out / name for name in ("tails.zarr", "tails.csv", "tails_attribution.csv", "tails.png")}
+    outputs = {name: args.out / name for name in ("tails.zarr", "tails.csv", "tails_attribution.csv", "tails.png",
+                                                  "tails_costs.json")}
     for path in outputs.values():
         try:
             check_destination(path, overwrite=args.overwrite)
         except FowtInputError as exc:
             raise FowtInputError(f"--out: {exc}") from None
     stage = tails_stage(settings, physics, environment, run, table.source)
-    ds, levels, attribution = stage_module.run_stage(stage, table, threads=args.threads, progress=not args.quiet)
+    ds, levels, attribution, costs = stage_module.run_stage(stage, table, threads=args.threads, progress=not args.quiet)
     stage_module.write_outputs(ds, levels, attribution, stage, output=outputs["tails.zarr"],
                                table_path=outputs["tails.csv"], attribution_path=outputs["tails_attribution.csv"])
     from fowt.figures.tails import plot_tails
 
     plot_tails(ds, outputs["tails.png"])
+    write_text_atomic(outputs["tails_costs.json"], json.dumps(costs, indent=2) + "\n")
     print(f"fowt tails: wrote {', '.join(str(p) for p in outputs.values())}", file=sys.stderr)
     return 0
 

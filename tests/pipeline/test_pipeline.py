@@ -58,8 +58,10 @@ ALL_RULES = {
 #: The jobs reading the ensemble, before the events checkpoint has run (the per-event jobs are
 #: planned only once the events table exists).
 ENSEMBLE_ANALYSES = Counter(
-    reductions=1, loads=1, events=1, event_figures=1, spectra=1, reruns=1, attribution=1,
+    reductions=1, loads=1, events=1, event_figures=1, spectra=1, reruns=1, attribution=1, tails_figure=1,
 )
+#: The tails simulate their own trials from the physics, environment and time grid (not the seeds).
+TAILS = Counter(tails_settings=1, tails=1)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -446,7 +448,7 @@ def test_short_last_block_is_replaced_by_a_full_one(work):
 
 EVERYTHING = Counter(
     simulation_spec=1, simulate_block=2, ensemble=1, steady=1, kd_sweep=1, catalog=1, all=1
-) + ENSEMBLE_ANALYSES
+) + ENSEMBLE_ANALYSES + TAILS
 
 
 @pytest.mark.parametrize(
@@ -456,8 +458,8 @@ EVERYTHING = Counter(
         ({"preset": "corrected"}, EVERYTHING),
         ({"environment": {"mean_wind_mps": 18.0}}, EVERYTHING - Counter(steady=1)),
         ({"run": {"duration_s": 70.0}}, EVERYTHING - Counter(steady=1, kd_sweep=1)),
-        ({"seed_root": 11}, EVERYTHING - Counter(steady=1) + Counter(seeds=1)),
-        ({"wave_phases": "numpy-legacy"}, EVERYTHING - Counter(steady=1, kd_sweep=1)),
+        ({"seed_root": 11}, EVERYTHING - Counter(steady=1) - TAILS + Counter(seeds=1)),
+        ({"wave_phases": "numpy-legacy"}, EVERYTHING - Counter(steady=1, kd_sweep=1) - TAILS),
     ],
     ids=["physics", "preset", "environment", "run", "seed", "wave_phases"],
 )

@@ -34,7 +34,9 @@ if STUDY.analysis.tails.enabled:
             f"{LOGS}/tails.log",
         benchmark:
             f"{BENCH}/tails.tsv"
-        threads: workflow.cores
+        # every core Snakemake was given: the chains of all runs are one kernel batch per step (--report
+        # and --unlock give none, and workflow.cores would then refuse to plan)
+        threads: workflow.resource_settings.cores or 1
         resources:
             # one step of every run's chains in the kernel (≈ 1.2 MB per trial of the study's grid) and
             # each run's top samples (128 × 80,400 normals)

@@ -158,7 +158,7 @@ _SAMPLE_NAMES = {
 #: Dimensions shared by every score of a store (the others are the score's own, prefixed).
 SHARED_DIMS: tuple[str, ...] = ("run", "time", "lineage_part")
 SCORE_ATTRS: tuple[str, ...] = ("score", "score_units", "score_description", "evaluations", "typical_score",
-                                "wall_s", "cpu_s", "diverged_runs")
+                                "diverged_runs")
 
 
 def _prefixed(name: str, score: str) -> str:

@@ -105,8 +105,8 @@ def rotor_for(tails: Any, root: Path) -> Any:
     if copies:
         return load_rotor_table(copies[0])
     label = str(tails.attrs.get("rotor_table", ""))
-    for name in BUNDLED_TABLES:
-        if label.startswith(name):
+    for name, table in BUNDLED_TABLES.items():
+        if table.sha256 == digest or label.startswith(name):
             return bundled_rotor_table(name)
     raise FowtInputError(f"tails: the rotor table {label!r} is not in {root / 'inputs'}; re-run the tails stage")
 

@@ -52,7 +52,7 @@ from fowt.pipeline.fields import (
     whole_steps,
 )
 from fowt.pipeline.hashing import BLOCK_FORMAT, block_ranges, config_hash, plain
-from fowt.pipeline.tails_settings import TailsSettings, TailsStage, tails_stage
+from fowt.pipeline.tails_settings import TailsSettings, TailsStage, content_label, tails_stage
 from fowt.pipeline.library import (
     PHYSICS_OVERRIDE_KEYS,
     AttributionFields,
@@ -284,7 +284,7 @@ STUDY_NAME_PATTERN = r"^[a-z][a-z0-9_]{0,39}$"
 #: Names a study cannot take: the comparison's folder beside the studies' folders, and every
 #: top-level name of a one-study results folder (so that neither layout can overwrite the other).
 RESERVED_STUDY_NAMES: tuple[str, ...] = ("comparison", "blocks", "catalog", "events", "extremes", "figures",
-                                         "inputs", "loads", "studies")
+                                         "inputs", "loads", "studies", "tails")
 #: What a study can change; everything else (trials, seeds, time grid, analyses) is shared, so
 #: that trial i of every study draws the same wind and wave streams and differences are paired.
 STUDY_VARIANT_KEYS: tuple[str, ...] = ("preset", "physics_overrides", "environment", "rotor_table")
@@ -633,9 +633,10 @@ class StudyConfig(Section):
 
     def tails_stage(self) -> TailsStage:
         """The tails stage's settings (``tails/settings.json``): analysis.tails, the integrated physics,
-        the environment, the time grid and the rotor table's content."""
-        return tails_stage(self.analysis.tails, self.physics, self.environment, self.run, self.rotor.label,
-                           self.rotor.sha256)
+        the environment, the time grid and the rotor table's content (named by it: a renamed file
+        re-runs nothing)."""
+        return tails_stage(self.analysis.tails, self.physics, self.environment, self.run,
+                           content_label(self.rotor.sha256), self.rotor.sha256)
 
     def study_spec(self) -> dict[str, Any]:
         """The whole resolved study (for provenance, not for paths)."""

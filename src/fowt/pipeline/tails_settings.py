@@ -113,6 +113,15 @@ class TailsStage(Section):
         return self.model_dump(mode="json")
 
 
+def content_label(sha256: str) -> str:
+    """A rotor table's name from its content alone (the bundled table it is, else its checksum), so that
+    renaming or moving the file changes nothing the tails depend on."""
+    from fowt.model.rotor_sources import BUNDLED_TABLES
+
+    return next((f"{name} (bundled)" for name, table in BUNDLED_TABLES.items() if table.sha256 == sha256),
+                f"rotor table sha256 {sha256[:16]}")
+
+
 def tails_stage(tails: TailsSettings, physics: Any, environment: Any, run: Any, rotor_label: str,
                 rotor_sha256: str = "") -> TailsStage:
     """The stage's settings from typed library objects (the study's, or ``fowt tails``' flags)."""
@@ -122,4 +131,4 @@ def tails_stage(tails: TailsSettings, physics: Any, environment: Any, run: Any, 
     return TailsStage(tails=tails, simulation=simulation, rotor_table=rotor_label, rotor_table_sha256=rotor_sha256)
 
 
-__all__ = ["TailsSettings", "TailsStage", "tails_stage"]
+__all__ = ["TailsSettings", "TailsStage", "content_label", "tails_stage"]

@@ -28,8 +28,11 @@ def read_stage(path: str | os.PathLike) -> Any:
         raise FowtInputError(format_validation_error(exc).replace("config:", f"--settings {path}:", 1)) from None
 
 
-def run_stage(stage: Any, rotor: Any, *, threads: int | None = None, progress: bool = True) -> tuple[Any, Any, Any]:
-    """Every score of ``stage`` on the rotor table ``rotor``: the tails Dataset, the table and the attribution."""
+def run_stage(stage: Any, rotor: Any, *, threads: int | None = None,
+              progress: bool = True) -> tuple[Any, Any, Any, dict[str, dict[str, float]]]:
+    """Every score of ``stage`` on the rotor table ``rotor``: the tails Dataset, the table, the attribution
+    and each score's cost (trials, wall and CPU seconds: logged, never in the products, which stay the
+    same bit for bit from run to run)."""
     import pandas as pd
 
     from fowt.analysis.scores import Score
@@ -40,7 +43,7 @@ def run_stage(stage: Any, rotor: Any, *, threads: int | None = None, progress: b
     physics, environment, run = stage.model_parts()
     model = TailModel(physics, environment, run, rotor, threads)
     settings = stage.tails
-    per_score, tables, attributions = [], [], []
+    per_score, tables, attributions, costs = [], [], [], {}
     for name in settings.scores:
         score = Score.parse(name)
         started, cpu = time.perf_counter(), time.process_time()
@@ -53,14 +56,15 @@ def run_stage(stage: Any, rotor: Any, *, threads: int | None = None, progress: b
                                      realizations=settings.attribution_realizations, seed=settings.seed)
         typical = typical_extreme(model, result)
         one = score_dataset(result, attribution, typical)
-        one.attrs.update(wall_s=time.perf_counter() - started, cpu_s=time.process_time() - cpu)
+        costs[name] = {"trials": result.evaluations + int(attribution["samples"].sum() * 2 * settings.attribution_realizations),
+                       "wall_s": time.perf_counter() - started, "cpu_s": time.process_time() - cpu}
         per_score.append(one)
-        tables.append(result.table.assign(wall_s=one.attrs["wall_s"]))
+        tables.append(result.table)
         attributions.append(attribution)
         last = result.table.iloc[-1]
         log(f"tails: {score.name}: P({score.name} beyond {last['level']:.4g} {score.units}) = {last['probability']:.3g} "
             f"[{last['lower']:.3g}, {last['upper']:.3g}], CoV {last['cov']:.2f} (spread {last['cov_spread']:.2f}); "
-            f"{result.evaluations} trials in {one.attrs['wall_s']:.0f} s; tail: "
+            f"{costs[name]['trials']} trials in {costs[name]['wall_s']:.0f} s wall, {costs[name]['cpu_s']:.0f} s CPU; tail: "
             + ", ".join(f"P≈{row.probability:.0e} {row.verdict}" for row in attribution.itertuples()))
         diverged = result.diverged()
         if diverged["probability"] > 0:
@@ -69,7 +73,7 @@ def run_stage(stage: Any, rotor: Any, *, threads: int | None = None, progress: b
                 "found divergences at their last level)")
     plain = {**settings.model_dump(mode="json"), "dimension": model.space.dimension}
     ds = tails_dataset(per_score, plain, stage.simulation)
-    return ds, pd.concat(tables, ignore_index=True), pd.concat(attributions, ignore_index=True)
+    return ds, pd.concat(tables, ignore_index=True), pd.concat(attributions, ignore_index=True), costs
 
 
 def write_outputs(ds: Any, table: Any, attribution: Any, stage: Any, *, output: str | os.PathLike,
@@ -92,7 +96,7 @@ def tails(*, settings: str, rotor_table: str, output: str, table: str, attributi
 
     stage = read_stage(settings)
     rotor = load_rotor(rotor_table, stage.rotor_table_sha256)
-    ds, levels, tail = run_stage(stage, rotor, threads=threads, progress=not no_progress)
+    ds, levels, tail, _ = run_stage(stage, rotor, threads=threads, progress=not no_progress)
     write_outputs(ds, levels, tail, stage, output=output, table_path=table, attribution_path=attribution)
     log(f"tails: {', '.join(stage.tails.scores)} -> {output}")
 
