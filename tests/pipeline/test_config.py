@@ -514,11 +514,13 @@ def _check_config_error(path) -> str:
     [
         (TWICE, ("line 3", "key 'n_trials' appears twice", "first on line 1")),
         (NESTED_TWICE, ("line 4", "key 'mean_wind_mps' appears twice", "first on line 2")),
+        (RECURSIVE, ("line 3", "alias *loop", "anchor &loop (line 2)", "recursive anchors are not allowed")),
+        (ALIAS_BOMB, ("line 5", "expand to more than 100000 values")),
     ],
-    ids=["top-level", "nested"],
+    ids=["key-twice", "nested-key-twice", "recursive-anchor", "alias-bomb"],
 )
-def test_a_key_given_twice_in_a_config_file_is_refused_naming_the_line(tmp_path, text, needles):
-    path = tmp_path / "twice.yaml"
+def test_a_hostile_config_file_is_refused_in_one_line_naming_the_line(tmp_path, text, needles):
+    path = tmp_path / "hostile.yaml"
     path.write_text(text)
     message = _check_config_error(path)
     assert all(needle in message for needle in needles), message
@@ -532,21 +534,6 @@ def test_a_merged_key_may_still_be_overridden(tmp_path, capsys):
     assert load_yaml(path) == {"environment": {"mean_wind_mps": 14, "turbulence_class": "A"}}
     check_config(configfile=[str(path)])
     assert "config ok" in capsys.readouterr().out
-
-
-@pytest.mark.parametrize(
-    "text, needles",
-    [
-        (RECURSIVE, ("line 3", "alias *loop", "anchor &loop (line 2)", "recursive anchors are not allowed")),
-        (ALIAS_BOMB, ("line 5", "expand to more than 100000 values")),
-    ],
-    ids=["recursive", "bomb"],
-)
-def test_an_anchor_inside_itself_or_an_alias_bomb_is_one_line(tmp_path, text, needles):
-    path = tmp_path / "anchors.yaml"
-    path.write_text(text)
-    message = _check_config_error(path)
-    assert all(needle in message for needle in needles), message
 
 
 def test_the_preflight_of_dev_study_refuses_a_key_given_twice(tmp_path, capsys):
