@@ -11,7 +11,7 @@ are kept in ``--scratch`` and a restarted run skips them; the output is written 
 when every batch is done.
 
     python benchmarks/bench_tails_bruteforce.py --scratch /tmp/fowt-bruteforce \
-        --output benchmarks/kept/tails_bruteforce.npz
+        --output /tmp/fowt-bf/tails_bruteforce.npz
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ def main() -> None:
     parser.add_argument("--batch", type=int, default=1024, help="trials per batch (and per scratch file)")
     parser.add_argument("--threads", type=int, default=os.cpu_count())
     parser.add_argument("--scratch", type=Path, required=True, help="folder for finished batches (outside the checkout)")
-    parser.add_argument("--output", type=Path, default=REPO / "benchmarks" / "kept" / "tails_bruteforce.npz")
+    parser.add_argument("--output", type=Path, required=True, help="the extremes file (outside the checkout)")
     args = parser.parse_args()
 
     study = _study(args.config, args.trials)

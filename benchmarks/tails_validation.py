@@ -1,12 +1,13 @@
 """The tails validation of docs/tails.md: subset simulation against brute force on the real model.
 
 Reads the brute-force per-trial extremes (``bench_tails_bruteforce.py``'s file, or its scratch
-folder of finished batches) and the ``tails.zarr`` of ``fowt tails`` runs of the same physics, and
-writes ``benchmarks/kept/tails_validation.json`` (what ``tests/analysis/test_tails_validation.py``
-checks), the Markdown tables between the ``tails-validation`` markers of docs/tails.md, and the
+folder of finished batches; both outside the checkout) and the ``tails.zarr`` of ``fowt tails`` runs
+of the same physics, and writes ``benchmarks/kept/tails_validation.json`` and each score's rarest
+tenth of the brute-force values, ``benchmarks/kept/tails_bruteforce_tail.npz`` (what
+``tests/analysis/test_tails_validation.py`` checks), the Markdown tables between the ``tails-validation`` markers of docs/tails.md, and the
 figure docs/figures/tails_validation.png:
 
-    python benchmarks/tails_validation.py --bruteforce benchmarks/kept/tails_bruteforce.npz \\
+    python benchmarks/tails_validation.py --bruteforce /tmp/fowt-bf/tails_bruteforce.npz \\
         --sus /tmp/fowt-sus/max_surge/tails.zarr --sus /tmp/fowt-sus/absmax_pitch/tails.zarr
 
 For each score: at the levels brute force exceeds with P = 1e-2 … 1e-4, the brute-force estimate
@@ -206,6 +207,18 @@ def figure(results: list[dict], sus: dict, brute: dict, path: Path) -> None:
         plotting.save_figure(fig, path)
 
 
+#: The share of brute-force trials kept for the test: every compared level (P <= 1e-2) lies in it.
+KEPT_SHARE = 0.1
+
+
+def kept_tail(values: np.ndarray, score: Score) -> np.ndarray:
+    """The rarest :data:`KEPT_SHARE` of a score's brute-force values (float32), enough to count every
+    compared level's exceedances; the rest lie below them all."""
+    g = score.exceedance(values)
+    keep = g >= np.quantile(g, 1.0 - KEPT_SHARE)
+    return values[keep].astype(np.float32)
+
+
 def run_costs(store_path: Path, score: str) -> dict:
     """Wall and CPU seconds of a score's runs: ``fowt tails``' tails_costs.json beside the store."""
     return json.loads((store_path.parent / "tails_costs.json").read_text(encoding="utf-8"))[score]
@@ -216,6 +229,8 @@ def main() -> None:
     parser.add_argument("--bruteforce", type=Path, required=True)
     parser.add_argument("--sus", type=Path, action="append", required=True, help="a tails.zarr (repeatable)")
     parser.add_argument("--results", type=Path, default=REPO / "benchmarks" / "kept" / "tails_validation.json")
+    parser.add_argument("--kept", type=Path, default=REPO / "benchmarks" / "kept" / "tails_bruteforce_tail.npz",
+                        help="the brute-force tail the test reads (each score's rarest tenth and the trial count)")
     parser.add_argument("--document", type=Path, default=REPO / "docs" / "tails.md")
     parser.add_argument("--figure", type=Path, default=REPO / "docs" / "figures" / "tails_validation.png")
     args = parser.parse_args()
@@ -234,6 +249,8 @@ def main() -> None:
             sus[name], brute[name] = one, values
             results.append(compare_score(one, values, score, trial_seconds, run_costs(path, name)))
     args.results.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(args.kept, **{name: kept_tail(values, Score.parse(name)) for name, values in brute.items()},
+                        n_trials=n)
     args.results.write_text(json.dumps({"n_bruteforce": n, "scores": results}, indent=2) + "\n", encoding="utf-8")
     document = args.document.read_text(encoding="utf-8")
     args.document.write_text(replace_generated(document, "tails-validation", markdown(results)), encoding="utf-8")

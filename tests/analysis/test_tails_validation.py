@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from fowt.analysis.scores import Score, from_extremes
+from fowt.analysis.scores import Score
 from fowt.analysis.tails import brute_force_ccdf
 
 REPO = Path(__file__).resolve().parents[2]
@@ -21,8 +21,16 @@ SCORES = {entry["score"]: entry for entry in VALIDATION["scores"]}
 
 @pytest.fixture(scope="module")
 def bruteforce():
-    data = np.load(RESULTS / "tails_bruteforce.npz")
-    return {str(name): data["values"][:, i].astype(np.float64) for i, name in enumerate(data["columns"])}
+    """Each score's brute-force values: the kept rarest tenth, the rest stood in for by the least rare
+    kept value (below every compared level, so every count and interval is the full sample's)."""
+    data = np.load(RESULTS / "tails_bruteforce_tail.npz")
+    n = int(data["n_trials"])
+    out = {}
+    for name in SCORES:
+        tail = data[name].astype(np.float64)
+        least = tail[np.argmin(Score.parse(name).exceedance(tail))]
+        out[name] = np.concatenate([tail, np.full(n - tail.size, least)])
+    return out
 
 
 def test_both_scores_and_enough_runs_are_kept():
@@ -33,8 +41,7 @@ def test_both_scores_and_enough_runs_are_kept():
 @pytest.mark.parametrize("name", ["max_surge", "absmax_pitch"])
 def test_the_kept_brute_force_gives_the_table_s_numbers(bruteforce, name):
     score = Score.parse(name)
-    values = from_extremes(score, bruteforce[f"max_{score.variable}"], bruteforce[f"min_{score.variable}"])
-    values = values[np.isfinite(values)]
+    values = bruteforce[name]
     assert values.size == SCORES[name]["n_bruteforce"]
     for row in SCORES[name]["comparison"]:
         empirical = brute_force_ccdf(values, score, np.array([row["level"]])).iloc[0]
