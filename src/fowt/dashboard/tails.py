@@ -145,6 +145,7 @@ class TailsView:
                                pn.Row(self.level_select, self.sample_input, self.simulate_button), self.sample_note,
                                self.sample_pane, sizing_mode="stretch_width", name="tails")
         self.tails: Any = None
+        self.one: Any = None  # the shown score's part of the store (score_view)
         self.built = False
 
     def build(self) -> None:
@@ -169,11 +170,6 @@ class TailsView:
         self.simulate_button.on_click(lambda event: self.show_sample())
         self.show_score(self.score_select.value)
 
-    def _one(self) -> Any:
-        from fowt.analysis.tail_dataset import score_view
-
-        return score_view(self.tails, self.score_select.value)
-
     def _brute_force(self, score: Any) -> np.ndarray | None:
         from fowt import store
         from fowt.figures.tails import brute_force_values
@@ -185,8 +181,10 @@ class TailsView:
     def show_score(self, name: str) -> None:
         from fowt.analysis.scores import Score
 
+        from fowt.analysis.tail_dataset import score_view
+
         score = Score.parse(name)
-        one = self._one()
+        self.one = one = score_view(self.tails, name)
         table = diagnostics_frame(one)
         last = table.iloc[-1]
         self.caption.object = (
@@ -206,7 +204,7 @@ class TailsView:
         self._bound_samples()
 
     def _samples_at(self, step: int) -> np.ndarray:
-        return np.flatnonzero(self._one()["sample_step"].values == step)
+        return np.flatnonzero(self.one["sample_step"].values == step)
 
     def _bound_samples(self) -> None:
         count = self._samples_at(int(self.level_select.value)).size
@@ -228,7 +226,7 @@ class TailsView:
         except FowtInputError as exc:
             self.sample_note.object = f"Cannot simulate it: {exc}"
             return
-        one = self._one()
+        one = self.one
         value = float(score.values(ds)[0])
         level = float(one["level"].values[int(self.level_select.value)])
         bands = (self.results.bands() or {}).get(score.variable)
