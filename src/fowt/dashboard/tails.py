@@ -87,7 +87,7 @@ def sample_figure(time: np.ndarray, values: np.ndarray, variable: str, units: st
                       fill_color=COLORS["band_inner"], fill_alpha=0.5, legend_label="37.5–62.5 %")
         fig.line(time, bands[band_key(MEDIAN)], color=COLORS["median"], legend_label="median")
     fig.line(time, values, color=COLORS["trajectory"], line_width=1.5, legend_label="the conditional sample")
-    fig.line([float(time[0]), float(time[-1])], [level, level], color=SUS_COLOR, line_dash="dashed", legend_label="its level")
+    fig.line([float(time[0]), float(time[-1])], [level, level], color=SUS_COLOR, line_dash="dashed", legend_label="its run's threshold")
     fig.xaxis.axis_label = "time after the spin-up [s]"
     fig.yaxis.axis_label = f"{variable.replace('_', ' ')} [{units}]"
     fig.legend.location = "top_left"
@@ -189,7 +189,7 @@ class TailsView:
         last = table.iloc[-1]
         self.caption.object = (
             f"### Tails: {score.describe()}\n\n{one.sizes['run']} independent runs of subset simulation, "
-            f"{int(one.attrs['evaluations']):,} trials in all. The last level, **{last['level']:.4g} {score.units}**, is "
+            f"{int(one.attrs['evaluations']):,} trials in all (the wind-or-waves re-runs not counted). The last level, **{last['level']:.4g} {score.units}**, is "
             f"exceeded with probability {last['probability']:.2g} per trial [{last['lower']:.2g}, {last['upper']:.2g}]."
             + ("" if table["reliable"].all() else " Some levels are flagged unreliable: see their note.")
             + (f" Trials leave the model's envelope (diverge) with probability {float(one['diverged_probability']):.2g} "
@@ -228,12 +228,15 @@ class TailsView:
             return
         one = self.one
         value = float(score.values(ds)[0])
-        level = float(one["level"].values[int(self.level_select.value)])
+        # the sample's own run's threshold: the table's level is the mean over the runs
+        run = int(one["sample_run"].values[index])
+        level = float(one["run_threshold"].values[int(np.flatnonzero(one["run"].values == run)[0]),
+                                                   int(self.level_select.value)])
         bands = (self.results.bands() or {}).get(score.variable)
         stored = float(one["sample_value"].values[index])
         agreement = "exactly as stored" if value == stored else f"but {stored:.6g} was stored"
-        self.sample_note.object = (f"Sample {index} (run {int(one['sample_run'].values[index])}): {score.name} = "
-                                   f"{value:.6g} {score.units}, {agreement}.")
+        self.sample_note.object = (f"Sample {index} (run {run}, whose threshold here is {level:.6g} {score.units}): "
+                                   f"{score.name} = {value:.6g} {score.units}, {agreement}.")
         self.sample_pane.visible = True  # before object: a Bokeh pane keeps visible=False once it has one
         self.sample_pane.object = sample_figure(ds["time"].values, ds[score.variable].values[0], score.variable,
                                                 score.units, level, bands, title=f"conditional sample {index}")
